@@ -1,0 +1,259 @@
+"""Fixed-step co-simulation: Jacobi and Gauss-Seidel, hold or linear extrapolation.
+
+Vocabulary (after libcosim): a *slave* is an FMU instance, an *exchange* hands
+connected outputs to inputs at one communication point, a *macro step* advances
+every slave from t_n to t_{n+1} = t0 + (n+1) h (integer step counting).
+
+All connected Real outputs live in one vector Y (each slave's outputs are a
+slice of it that fmi2GetReal writes into), all master-set Real inputs in one
+vector U.  Per macro step:
+
+- Jacobi: every slave gets inputs from Y(t_n), all step, all outputs are read.
+- Gauss-Seidel (in `order`): a slave gets the outputs of the slaves that have
+  already stepped at t_{n+1}, the others at t_n; it steps; its outputs are read.
+
+What a slave holds over [t_n, t_{n+1}]: with extrapolation 0 the latest value;
+with extrapolation 1 the value at the step's midpoint, extrapolated
+(1.5 y_n - 0.5 y_{n-1}) or, for Gauss-Seidel sources that already stepped,
+interpolated ((y_n + y_{n+1}) / 2).  For FMUs that hold their inputs constant
+this turns the coupling error from first to second order in h.  Master signals
+are evaluated at t_n (hold) or at t_n + h/2.
+
+Outputs with direct feed-through (ModelStructure dependencies) are read only
+after their slave's inputs carry the values of the same instant: at each
+exchange the feed-through slaves are visited in dependency order (an algebraic
+loop is broken at one slave, with a warning).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import SimulationError
+from .system import System
+
+
+@dataclass
+class _Link:
+    """The Real inputs of one slave the master sets, and where their values come from."""
+
+    slave: str
+    port: object  # RealPort into U
+    u: slice  # its slots in U
+    conn_slots: np.ndarray  # indices into U of connected slots
+    conn_src: np.ndarray  # matching indices into Y
+    conn_src_before: np.ndarray  # bool: source slave steps before this one (Gauss-Seidel)
+    signals: list  # (index into U, signal)
+
+
+class Coupling:
+    """The exchange machinery of a system, prepared once before the run."""
+
+    def __init__(self, system: System):
+        self.system = system
+        exp = system.scenario.experiment
+        self.h = exp.step
+        self.t0 = exp.start
+        self.extrapolation = exp.extrapolation
+        self.gauss_seidel = exp.algorithm == "gauss-seidel"
+        order = system.order
+        slaves = system.slaves
+
+        real_conns = [c for c in system.connections if c.src_var.type == "Real"]
+        self.discrete_conns = [c for c in system.connections if c.src_var.type != "Real"]
+
+        # Y: every Real output a connection or the recorder needs, grouped by slave
+        y_vars: dict[str, list] = {s: [] for s in order}
+        for c in real_conns:
+            if c.src_var not in y_vars[c.src]:
+                y_vars[c.src].append(c.src_var)
+        for inst, v in system.recorded:
+            if v.type == "Real" and v.causality != "input" and v not in y_vars[inst]:
+                y_vars[inst].append(v)
+        self.y_index: dict[tuple[str, str], int] = {}
+        offsets, n = {}, 0
+        for s in order:
+            offsets[s] = n
+            for v in y_vars[s]:
+                self.y_index[(s, v.name)] = n
+                n += 1
+        self.Y = np.zeros(n)
+        self.out_ports = {
+            s: slaves[s].real_port([v.vr for v in y_vars[s]], self.Y[offsets[s]: offsets[s] + len(y_vars[s])])
+            for s in order
+        }
+        self.y_names = [f"{s}.{v.name}" for s in order for v in y_vars[s]]
+
+        # U: every Real input the master sets, grouped by slave
+        u_vars: dict[str, list] = {s: [] for s in order}
+        for c in real_conns:
+            u_vars[c.dst].append(("conn", c))
+        for mi in system.master_inputs:
+            u_vars[mi.dst].append(("signal", mi))
+        self.U = np.zeros(sum(len(x) for x in u_vars.values()))
+        rank = {s: i for i, s in enumerate(order)}
+        self.links: dict[str, _Link] = {}
+        self.u_index: dict[tuple[str, str], int] = {}
+        m = 0
+        for s in order:
+            items = u_vars[s]
+            sl = slice(m, m + len(items))
+            vrs, slots, src, before, sigs = [], [], [], [], []
+            for k, (kind, x) in enumerate(items):
+                var = x.dst_var if kind == "conn" else x.var
+                vrs.append(var.vr)
+                self.u_index[(s, var.name)] = m + k
+                if kind == "conn":
+                    slots.append(m + k)
+                    src.append(self.y_index[(x.src, x.src_var.name)])
+                    before.append(rank[x.src] < rank[s])
+                else:
+                    sigs.append((m + k, x.signal))
+            port = slaves[s].real_port(vrs, self.U[sl])
+            self.links[s] = _Link(s, port, sl, np.array(slots, int), np.array(src, int),
+                                  np.array(before, bool), sigs)
+            m += len(items)
+
+        self.ft_order, self.non_ft = self._feedthrough_order(real_conns)
+        self.Y_old = np.zeros_like(self.Y)  # Y at t_n during a Gauss-Seidel macro step
+        self.Y_prev = np.zeros_like(self.Y)  # Y at t_{n-1}
+        self.have_prev = False
+
+    # -- feed-through ordering ------------------------------------------------
+    def _feedthrough_order(self, real_conns):
+        """Slaves whose connected outputs depend directly on connected inputs, in dependency order."""
+        ft_inputs: dict[str, set] = {}
+        for c in real_conns:
+            deps = c.src_var.dependencies
+            if deps is None or deps:  # None: may depend on every input
+                ft_inputs.setdefault(c.src, set()).update(
+                    [d for d in deps] if deps is not None else ["*"])
+        ft = set(ft_inputs)
+        # slave s must come after slave r if an input of s its outputs depend on is fed by an FT output of r
+        after: dict[str, set] = {s: set() for s in ft}
+        for c in real_conns:
+            if c.dst in ft and c.src in ft and c.src != c.dst:
+                if "*" in ft_inputs[c.dst] or c.dst_var.name in ft_inputs[c.dst]:
+                    after[c.dst].add(c.src)
+        order, done = [], set()
+        pending = [s for s in self.system.order if s in ft]
+        while pending:
+            ready = [s for s in pending if after[s] <= done]
+            if not ready:
+                loop = ", ".join(pending)
+                warnings.warn(f"algebraic loop through the feed-through outputs of {loop}: "
+                              f"broken at '{pending[0]}' (it sees the others' values of the previous exchange)")
+                ready = [pending[0]]
+            for s in ready:
+                order.append(s)
+                done.add(s)
+                pending.remove(s)
+        return order, [s for s in self.system.order if s not in ft]
+
+    # -- input values -------------------------------------------------------------
+    def _fill_current(self, link: _Link, t: float):
+        """Inputs of `link` at the instant t (for exchanges and feed-through reads)."""
+        U = self.U
+        if link.conn_slots.size:
+            U[link.conn_slots] = self.Y[link.conn_src]
+        for k, sig in link.signals:
+            U[k] = sig(t)
+
+    def _fill_step(self, link: _Link, t: float):
+        """Inputs of `link` to hold over the macro step starting at t."""
+        U, h = self.U, self.h
+        if link.conn_slots.size:
+            Y, src = self.Y, link.conn_src
+            if self.gauss_seidel:
+                old, before = self.Y_old[src], link.conn_src_before
+                if self.extrapolation:
+                    new = 0.5 * (old + Y[src])
+                    ext = 1.5 * old - 0.5 * self.Y_prev[src] if self.have_prev else old
+                    U[link.conn_slots] = np.where(before, new, ext)
+                else:
+                    U[link.conn_slots] = np.where(before, Y[src], old)
+            elif self.extrapolation and self.have_prev:
+                U[link.conn_slots] = 1.5 * Y[src] - 0.5 * self.Y_prev[src]
+            else:
+                U[link.conn_slots] = Y[src]
+        tm = t + 0.5 * h if self.extrapolation else t
+        for k, sig in link.signals:
+            U[k] = sig(tm)
+
+    def _fill_predicted(self, link: _Link):
+        """Inputs of a slave that just stepped (Gauss-Seidel), predicted at t_{n+1}."""
+        U = self.U
+        if link.conn_slots.size:
+            Y, src = self.Y, link.conn_src
+            old = self.Y_old[src]
+            ext = 2.0 * old - self.Y_prev[src] if (self.extrapolation and self.have_prev) else old
+            U[link.conn_slots] = np.where(link.conn_src_before, Y[src], ext)
+
+    # -- the exchange and the macro step --------------------------------------------------
+    def exchange(self, t: float, read_all: bool = True):
+        """Make Y consistent at the communication point t."""
+        slaves = self.system.slaves
+        for c in self.discrete_conns:
+            value = slaves[c.src].get_values(c.src_var.type, [c.src_var.vr])[0]
+            slaves[c.dst].set_value(c.dst_var, value)
+        if read_all:
+            for s in self.non_ft:
+                self.out_ports[s].read()
+        for s in self.ft_order:
+            link = self.links[s]
+            self._fill_current(link, t)
+            link.port.write()
+            self.out_ports[s].read()
+        if not np.isfinite(self.Y).all():
+            bad = self.y_names[int(np.flatnonzero(~np.isfinite(self.Y))[0])]
+            raise SimulationError(f"variable '{bad}' is not finite at t={t:.9g} s", t)
+
+    def set_initial_inputs(self, t: float):
+        """During initialisation: every master-set input at its value of the instant t."""
+        for link in self.links.values():
+            self._fill_current(link, t)
+            link.port.write()
+
+    def macro_step(self, n: int):
+        t = self.t0 + n * self.h
+        t_next = self.t0 + (n + 1) * self.h
+        slaves, h = self.system.slaves, self.h
+        if self.gauss_seidel:
+            self.Y_old[:] = self.Y
+            for s in self.system.order:
+                link = self.links[s]
+                self._fill_step(link, t)
+                link.port.write()
+                slaves[s].do_step(t, h)
+                self.out_ports[s].read()
+                if s in self.ft_order:
+                    self._fill_predicted(link)
+                    link.port.write()
+                    self.out_ports[s].read()
+            self.Y_prev[:] = self.Y_old
+            self.have_prev = True
+            self.exchange(t_next, read_all=False)
+        else:
+            for s in self.system.order:
+                link = self.links[s]
+                self._fill_step(link, t)
+                link.port.write()
+            self.Y_prev[:] = self.Y
+            for s in self.system.order:
+                slaves[s].do_step(t, h)
+            self.have_prev = True
+            self.exchange(t_next)
+
+    def input_value(self, inst: str, var_name: str, t: float) -> float:
+        """The value a master-set input has at the instant t (for recording)."""
+        for c in self.system.connections:
+            if c.dst == inst and c.dst_var.name == var_name and c.src_var.type == "Real":
+                return float(self.Y[self.y_index[(c.src, c.src_var.name)]])
+        for mi in self.system.master_inputs:
+            if mi.dst == inst and mi.var.name == var_name:
+                return float(mi.signal(t))
+        return math.nan

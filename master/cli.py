@@ -1,0 +1,166 @@
+"""The `flapcosim` command: parses, dispatches, and turns errors into one line and an exit code.
+
+Exit codes: 0 success; 1 the simulation failed; 2 bad input.  A traceback only
+with --debug.  Heavy modules are imported inside each verb.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import FlapcosimError, InputError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # usage errors: one line, exit 2
+        raise InputError(f"{self.prog}: {message}")
+
+
+def _parse_set(items: list[str]) -> list[tuple[str, object]]:
+    from .scenario import parse_value
+
+    out = []
+    for item in items or []:
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            raise InputError(f"--set {item!r}: expected INSTANCE.VARIABLE=VALUE")
+        out.append((key.strip(), parse_value(value.strip())))
+    return out
+
+
+def cmd_run(a) -> int:
+    from .runner import run_scenario, stderr_log
+    from .scenario import load
+
+    sc = load(a.scenario, _parse_set(a.set), a.stop_time, a.step)
+    out = Path(a.out) if a.out else Path("results") / sc.name
+    res = run_scenario(sc, out, progress=not a.quiet, log=None if a.quiet else stderr_log)
+    if res.ok:
+        if not a.quiet:
+            rtf = res.simulated_time() / res.wall_time if res.wall_time > 0 else float("nan")
+            print(f"{sc.name}: {res.steps_done} steps of {sc.experiment.step:g} s in {res.wall_time:.2f} s "
+                  f"(real-time factor {rtf:.3g}); results in {out}")
+        return 0
+    print(f"flapcosim: simulation failed: {res.message} (results up to t={res.failed_at:.9g} s in {out})",
+          file=sys.stderr)
+    return 1
+
+
+def cmd_check(a) -> int:
+    from .runner import check_scenario
+    from .scenario import load
+
+    sc = load(a.scenario, _parse_set(a.set))
+    system = check_scenario(sc)
+    print(f"{sc.file}: ok: {len(system.models)} instances, {len(system.connections)} connections, "
+          f"{len(system.master_inputs)} master inputs, {len(system.recorded)} recorded variables")
+    return 0
+
+
+def cmd_info(a) -> int:
+    from .fmi import read_model
+
+    m = read_model(Path(a.fmu))
+    print(f"{m.path}\n  model {m.model_name} (identifier {m.identifier}), FMI {m.fmi_version}, "
+          f"{m.generation_tool or 'unknown tool'}")
+    print("  capabilities: " + ", ".join(f"{k}={'yes' if v else 'no'}" for k, v in m.capabilities.items()))
+    rows = [("name", "causality", "variability", "type", "unit", "start", "description")]
+    for v in m.variables.values():
+        rows.append((v.name, v.causality, v.variability, v.type, v.unit or "",
+                     "" if v.start is None else str(v.start), v.description or ""))
+    widths = [max(len(r[i]) for r in rows) for i in range(6)]
+    for r in rows:
+        print("  " + "  ".join(c.ljust(w) for c, w in zip(r[:6], widths)) + "  " + r[6])
+    return 0
+
+
+def cmd_build(a) -> int:
+    from . import project_fmus
+
+    names = project_fmus.PRODUCT_FMUS if a.which == "all" else None
+    if names is None:
+        try:
+            names = (project_fmus.by_cli_name(a.which).identifier,)
+        except KeyError:
+            choices = ", ".join(["all"] + [p.cli_name for p in project_fmus.REGISTRY.values()])
+            raise InputError(f"flapcosim build: unknown FMU {a.which!r} (choose from {choices})") from None
+    out = Path(a.out)
+    for ident in names:
+        p = project_fmus.REGISTRY[ident]
+        if not project_fmus.available(p):
+            raise InputError(f"flapcosim build: {ident} has no sources in this installation")
+        try:
+            path = project_fmus.build(ident, out)
+        except project_fmus.fmubuild.BuildError as e:
+            raise InputError(str(e)) from None
+        print(path)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="flapcosim", description="FMI 2.0 co-simulation of an electromechanical flap actuation system")
+    p.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = p.add_subparsers(dest="verb", required=True, parser_class=_Parser)
+
+    r = sub.add_parser("run", help="run a scenario")
+    r.add_argument("scenario")
+    r.add_argument("--out", help="results folder (default results/<name>)")
+    r.add_argument("--set", action="append", metavar="INSTANCE.VARIABLE=VALUE", help="override a parameter")
+    r.add_argument("--stop-time", type=float)
+    r.add_argument("--step", type=float, help="communication step [s]")
+    r.add_argument("--quiet", action="store_true", help="no progress bar, no FMU log, no summary")
+    r.set_defaults(func=cmd_run)
+
+    c = sub.add_parser("check", help="load FMUs, apply parameters, validate connections; no stepping")
+    c.add_argument("scenario")
+    c.add_argument("--set", action="append", metavar="INSTANCE.VARIABLE=VALUE")
+    c.set_defaults(func=cmd_check)
+
+    i = sub.add_parser("info", help="list an FMU's variables")
+    i.add_argument("fmu")
+    i.set_defaults(func=cmd_info)
+
+    b = sub.add_parser("build", help="build the project's FMUs")
+    b.add_argument("which", nargs="?", default="all", help="ema, linkage or all")
+    b.add_argument("--out", default=".", help="folder for EMA.fmu / Linkage.fmu")
+    b.set_defaults(func=cmd_build)
+
+    for sp in sub.choices.values():  # --debug is accepted after the verb too
+        sp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
+    return p
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    debug = "--debug" in argv
+    try:
+        a = build_parser().parse_args(argv)
+        return a.func(a)
+    except FlapcosimError as e:
+        if debug:
+            raise
+        problems = getattr(e, "problems", None) or [str(e)]
+        for line in problems:
+            print(f"flapcosim: error: {line}", file=sys.stderr)
+        return e.exit_code
+    except KeyboardInterrupt:
+        print("flapcosim: interrupted", file=sys.stderr)
+        return 130
+
+
+def entry() -> None:
+    """The console script: `main`, then leave without interpreter teardown.
+
+    A pythonfmu FMU loaded into this process can corrupt the heap while the
+    interpreter shuts down (seen with the numba-compiled EMA: "corrupted
+    double-linked list", exit 134, after all results were written).  Every file
+    is closed by then, so the process ends with os._exit and keeps its exit code.
+    """
+    import os
+
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)

@@ -1,0 +1,353 @@
+"""The one module of the master that talks FMI (through fmpy).
+
+A `Slave` is one FMI 2.0 co-simulation instance.  Every FMI call goes through
+`_call`, which turns a bad status into a `SimulationError` naming the instance,
+the function, the status and the simulation time.  The rest of the master speaks
+of slaves, variables and connections, never of fmi2* functions.
+
+Call order (FMI 2.0 CS): instantiate -> setupExperiment -> set start values ->
+enterInitializationMode -> set initial values / exchange -> exitInitializationMode
+-> (set inputs -> doStep -> get outputs)* -> terminate -> freeInstance.
+
+The hot path (`get_reals`, `set_reals`, `do_step`) calls the C functions with
+ctypes arrays prepared once, because fmpy's convenience wrappers rebuild the
+arrays on every call.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .errors import InputError, SimulationError
+
+STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
+
+
+@dataclass
+class Variable:
+    name: str
+    vr: int
+    type: str  # Real | Integer | Boolean | String | Enumeration
+    causality: str
+    variability: str
+    initial: str | None
+    start: object
+    unit: str | None
+    description: str | None
+    dependencies: list[str] | None = None  # outputs: inputs it depends on directly; None = all
+
+
+@dataclass
+class ModelInfo:
+    """What the master needs from a modelDescription.xml."""
+
+    path: Path
+    sha256: str
+    fmi_version: str
+    model_name: str
+    identifier: str
+    guid: str
+    generation_tool: str | None
+    variables: dict[str, Variable]
+    units: dict[str, tuple]  # unit name -> base-unit exponents (kg, m, s, A, K, mol, cd, rad) and factor
+    capabilities: dict[str, bool] = field(default_factory=dict)
+    _md: object = None
+
+
+def sha256_of(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def read_model(path: Path) -> ModelInfo:
+    """Read and check an FMU file; InputError if it is not a usable FMI 2.0 CS FMU."""
+    import zipfile
+
+    from fmpy import read_model_description
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such FMU file")
+    if not zipfile.is_zipfile(path):
+        raise InputError(f"{path}: not an FMU (not a zip archive)")
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as e:  # fmpy raises bare Exceptions of several kinds for broken archives
+        raise InputError(f"{path}: not an FMU ({e})") from None
+    if md.fmiVersion != "2.0":
+        raise InputError(f"{path}: FMI {md.fmiVersion} is not supported (FMI 2.0 only)")
+    if md.coSimulation is None:
+        raise InputError(f"{path}: not a co-simulation FMU")
+    units = {}
+    for u in md.unitDefinitions:
+        b = u.baseUnit
+        exps = (0,) * 8 if b is None else (b.kg, b.m, b.s, b.A, b.K, b.mol, b.cd, b.rad)
+        units[u.name] = (exps, 1.0 if b is None else b.factor)
+    variables = {}
+    for v in md.modelVariables:
+        unit = v.unit if v.unit else (v.declaredType.unit if v.declaredType is not None else None)
+        variables[v.name] = Variable(
+            v.name, v.valueReference, v.type, v.causality, v.variability, v.initial,
+            v.start, unit, v.description,
+        )
+    for u in md.outputs:
+        if u.variable.name in variables and u.dependencies is not None:
+            variables[u.variable.name].dependencies = [d.name for d in u.dependencies]
+    cs = md.coSimulation
+    caps = {
+        "canGetAndSetFMUstate": bool(cs.canGetAndSetFMUstate),
+        "canSerializeFMUstate": bool(cs.canSerializeFMUstate),
+        "canHandleVariableCommunicationStepSize": bool(cs.canHandleVariableCommunicationStepSize),
+    }
+    return ModelInfo(
+        path, sha256_of(path), md.fmiVersion, md.modelName, cs.modelIdentifier, md.guid,
+        md.generationTool, variables, units, caps, md,
+    )
+
+
+def extracted(info: ModelInfo) -> Path:
+    """A persistent extraction of the FMU, one per content hash.
+
+    Extracting once (instead of into a new temporary folder per run) keeps
+    compiled caches next to the FMU's code (numba's cache=True) valid across runs.
+    """
+    from fmpy import extract
+
+    from .project_fmus import cache_dir
+
+    target = cache_dir() / "extracted" / info.sha256[:20]
+    if not (target / "modelDescription.xml").is_file():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".x-", dir=target.parent))
+        extract(str(info.path), str(tmp))
+        try:
+            os.rename(tmp, target)
+        except OSError:  # another process won the race: use its copy
+            shutil.rmtree(tmp, ignore_errors=True)
+    return target
+
+
+LogSink = Callable[[str, str, str, str], None]  # instance, status, category, message
+
+# One callback structure for the whole process, never freed: an FMU may keep the
+# pointer for as long as it likes.  Messages go to the sink of the instance's name.
+_LOG_SINKS: dict[str, LogSink] = {}
+_CALLBACKS = None
+
+
+def _callbacks():
+    global _CALLBACKS
+    if _CALLBACKS is None:
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (
+            fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
+        )
+
+        def logger(env, instance, status, category, message):
+            name = (instance or b"").decode(errors="replace")
+            sink = _LOG_SINKS.get(name)
+            if sink is not None:
+                sink(name, STATUS.get(status, str(status)), (category or b"").decode(errors="replace"),
+                     (message or b"").decode(errors="replace"))
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        _CALLBACKS = cb
+    return _CALLBACKS
+
+
+class Slave:
+    """One FMI 2.0 co-simulation instance of an FMU, driven through fmpy."""
+
+    def __init__(self, name: str, info: ModelInfo, log: LogSink | None = None):
+        from fmpy.fmi2 import FMU2Slave
+
+        self.name = name
+        self.info = info
+        self.time = None  # simulation time of the last call, for error messages
+        self._fmu = FMU2Slave(
+            guid=info.guid, unzipDirectory=str(extracted(info)),
+            modelIdentifier=info.identifier, instanceName=name,
+        )
+        self._hold_gil()
+        if log is not None:
+            _LOG_SINKS[name] = log
+        cb = _callbacks()
+        self._instantiated = False
+        self._call("instantiate", lambda: self._fmu.instantiate(callbacks=cb, loggingOn=log is not None))
+        self._instantiated = True
+        f = self._fmu
+        self._component = f.component
+        self._doStep = f.dll.fmi2DoStep
+        self._doStep.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+        self._doStep.restype = ctypes.c_int
+        self._getReal = f.dll.fmi2GetReal
+        self._setReal = f.dll.fmi2SetReal
+        for fn in (self._getReal, self._setReal):
+            fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p]
+            fn.restype = ctypes.c_int
+
+    def _hold_gil(self):
+        """Call the FMU's functions without releasing the GIL (ctypes.PyDLL).
+
+        A plain CDLL releases the GIL around every foreign call, and a pythonfmu
+        FMU takes it straight back (PyGILState_Ensure): two hand-overs per call
+        for nothing, since the master is single-threaded.
+        """
+        from fmpy import platform, sharedLibraryExtension
+
+        lib = os.path.join(self._fmu.unzipDirectory, "binaries", platform,
+                           self.info.identifier + sharedLibraryExtension)
+        dll = ctypes.PyDLL(lib)
+        for fname, f in list(self._fmu._functions.items()):
+            g = getattr(dll, fname)
+            g.argtypes, g.restype = f.argtypes, f.restype
+            g.argnames = getattr(f, "argnames", None)
+            self._fmu._functions[fname] = g
+        self._fmu.dll = dll
+
+    # -- error choke point -------------------------------------------------
+    def _fail(self, function: str, detail: str) -> SimulationError:
+        at = "" if self.time is None else f" at t={self.time:.9g} s"
+        return SimulationError(f"instance '{self.name}': {function} {detail}{at}", self.time)
+
+    def _call(self, function: str, thunk):
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            return thunk()
+        except FMICallException as e:
+            raise self._fail(f"fmi2{function[0].upper()}{function[1:]}",
+                             f"returned {STATUS.get(e.status, e.status)}") from None
+        except Exception as e:  # fmpy raises plain Exception for failed instantiation / loading
+            raise self._fail(f"fmi2{function[0].upper()}{function[1:]}", f"failed: {e}") from None
+
+    def _check(self, function: str, status: int):
+        if status > 1:
+            raise self._fail(function, f"returned {STATUS.get(status, status)}")
+
+    # -- life cycle --------------------------------------------------------
+    def setup_experiment(self, start: float, stop: float | None):
+        self.time = start
+        self._call("setupExperiment", lambda: self._fmu.setupExperiment(startTime=start, stopTime=stop))
+
+    def enter_initialization_mode(self):
+        self._call("enterInitializationMode", self._fmu.enterInitializationMode)
+
+    def exit_initialization_mode(self):
+        self._call("exitInitializationMode", self._fmu.exitInitializationMode)
+
+    def terminate(self):
+        self._call("terminate", self._fmu.terminate)
+
+    def free(self):
+        # fmi2FreeInstance only: the shared library stays loaded.  Unloading it
+        # (fmpy's freeInstance does) crashes the process later, when the garbage
+        # collector frees Python objects a pythonfmu FMU created from its library.
+        if self._instantiated:
+            self._instantiated = False
+            self._fmu.fmi2FreeInstance(self._component)
+            _LOG_SINKS.pop(self.name, None)
+
+    def reset(self):
+        self._call("reset", self._fmu.reset)
+
+    # -- values by name (set-up, recording) --------------------------------
+    def set_value(self, var: Variable, value):
+        vr = [var.vr]
+        if var.type == "Real":
+            self._call("setReal", lambda: self._fmu.setReal(vr, [float(value)]))
+        elif var.type in ("Integer", "Enumeration"):
+            self._call("setInteger", lambda: self._fmu.setInteger(vr, [int(value)]))
+        elif var.type == "Boolean":
+            self._call("setBoolean", lambda: self._fmu.setBoolean(vr, [bool(value)]))
+        elif var.type == "String":
+            self._call("setString", lambda: self._fmu.setString(vr, [str(value).encode()]))
+        else:
+            raise InputError(f"instance '{self.name}': variable '{var.name}' has unsupported type {var.type}")
+
+    def get_values(self, type_: str, vrs: list[int]) -> list:
+        if type_ == "Real":
+            return self._call("getReal", lambda: self._fmu.getReal(vrs))
+        if type_ in ("Integer", "Enumeration"):
+            return self._call("getInteger", lambda: self._fmu.getInteger(vrs))
+        if type_ == "Boolean":
+            return self._call("getBoolean", lambda: self._fmu.getBoolean(vrs))
+        if type_ == "String":
+            return [s.decode() for s in self._call("getString", lambda: self._fmu.getString(vrs))]
+        raise InputError(f"instance '{self.name}': unsupported type {type_}")
+
+    # -- hot path ------------------------------------------------------------
+    def real_port(self, vrs: list[int], buffer: np.ndarray) -> "RealPort":
+        return RealPort(self, vrs, buffer)
+
+    def do_step(self, t: float, h: float):
+        self.time = t
+        status = self._doStep(self._component, t, h, 1)
+        if status > 1:
+            detail = f"returned {STATUS.get(status, status)}"
+            if status == 2:  # Discard: say how far the FMU got
+                try:
+                    last = self._fmu.getRealStatus(2)  # fmi2LastSuccessfulTime
+                    detail += f" (last successful time {last:.9g} s)"
+                except Exception:  # getRealStatus is optional; the Discard itself is the error
+                    pass
+            raise self._fail("fmi2DoStep", detail)
+
+    # -- FMU state -------------------------------------------------------------
+    def get_state(self):
+        return self._call("getFMUstate", self._fmu.getFMUstate)
+
+    def set_state(self, state):
+        self._call("setFMUstate", lambda: self._fmu.setFMUstate(state))
+
+    def free_state(self, state):
+        self._call("freeFMUstate", lambda: self._fmu.freeFMUstate(state))
+
+    def serialize_state(self, state) -> bytes:
+        return bytes(self._call("serializeFMUstate", lambda: self._fmu.serializeFMUstate(state)))
+
+    def deserialize_state(self, data: bytes):
+        return self._call("deSerializeFMUstate", lambda: self._fmu.deSerializeFMUstate(data))
+
+
+class RealPort:
+    """A fixed set of Real variables of one slave, read or written in one call.
+
+    `buffer` is a contiguous float64 numpy slice (of the master's Y or U vector):
+    fmi2GetReal writes straight into it, fmi2SetReal reads straight from it.
+    """
+
+    def __init__(self, slave: Slave, vrs: list[int], buffer: np.ndarray):
+        if buffer.dtype != np.float64 or not buffer.flags.c_contiguous or len(buffer) != len(vrs):
+            raise ValueError("RealPort needs a contiguous float64 buffer of one value per variable")
+        self.slave = slave
+        self.n = len(vrs)
+        self.values = buffer
+        self._vrs = (ctypes.c_uint * max(self.n, 1))(*vrs)
+        self._args = (slave._component, ctypes.addressof(self._vrs), self.n,
+                      buffer.ctypes.data if self.n else 0)
+
+    def read(self) -> np.ndarray:
+        if self.n:
+            self.slave._check("fmi2GetReal", self.slave._getReal(*self._args))
+        return self.values
+
+    def write(self):
+        if self.n:
+            self.slave._check("fmi2SetReal", self.slave._setReal(*self._args))

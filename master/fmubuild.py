@@ -1,0 +1,200 @@
+"""Build a pythonfmu FMU from a physics package and a thin slave, then finish its XML.
+
+A project FMU is two things in the source tree: a pure physics package (a folder
+of modules that import each other relatively) and `fmu_slave.py`, the pythonfmu
+adapter.  Inside the FMU the package gets a name unique to that FMU (pythonfmu
+shares modules between FMUs by name, PythonFMU#228), and the slave imports it by
+that name.
+
+pythonfmu leaves the modelDescription unfinished: no units and no
+ModelStructure/InitialUnknowns (PythonFMU#131).  The slave module declares
+`UNITS` (a unit for every Real) and optionally `FEEDTHROUGH` (output -> inputs it
+depends on directly); `finish_model_description` writes them into the XML so
+that `fmpy validate` reports no problem and a master can check units and
+feed-through.
+
+The pythonfmu build itself runs in a child process: it imports the slave and its
+package, and those imports must not linger in a process that may later load the
+FMU (the embedded interpreter is this one when the host is Python).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from .units import BASE_UNITS, UNITS
+
+SLAVE_FILE = "fmu_slave.py"
+
+
+class BuildError(RuntimeError):
+    """The FMU could not be built; the message says which file and why."""
+
+
+def is_slave_file(name: str) -> bool:
+    """Slave adapters are not part of the physics package they adapt."""
+    return name == SLAVE_FILE or name.endswith("_slave.py")
+
+
+def build_python_fmu(source_dir: Path, slave_file: str, package_name: str, dest: Path) -> Path:
+    """Build `dest` (an .fmu path) from `source_dir` (physics package + slave adapter).
+
+    The package is shipped as resources/<package_name>/, the slave as
+    resources/<package_name>_slave.py.  Runs pythonfmu in a child process.
+    """
+    dest = Path(dest)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [sys.executable, "-m", "flapcosim.fmubuild", str(source_dir), slave_file, package_name, str(dest)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        detail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
+        raise BuildError(f"building {dest.name} from {source_dir}: {detail}")
+    return dest
+
+
+def _stage(source_dir: Path, slave_file: str, package_name: str, stage: Path) -> Path:
+    pkg = stage / package_name
+    pkg.mkdir(parents=True)
+    for f in sorted(source_dir.glob("*.py")):
+        if not is_slave_file(f.name):
+            shutil.copy2(f, pkg / f.name)
+    if not (pkg / "__init__.py").exists():
+        (pkg / "__init__.py").write_text("")
+    slave = stage / f"{package_name}_slave.py"
+    shutil.copy2(source_dir / slave_file, slave)
+    return slave
+
+
+def _build_in_this_process(source_dir: Path, slave_file: str, package_name: str, dest: Path) -> None:
+    from pythonfmu.builder import FmuBuilder
+
+    source_dir = Path(source_dir).resolve()
+    source = source_dir / slave_file
+    if not source.is_file():
+        raise BuildError(f"{source}: no such file")
+    with tempfile.TemporaryDirectory(prefix="flapcosim_build_") as tmp:
+        stage = Path(tmp) / "stage"
+        slave = _stage(source_dir, slave_file, package_name, stage)
+        sys.path.insert(0, str(stage))
+        out = Path(tmp) / "out"
+        built = FmuBuilder.build_FMU(
+            slave,
+            dest=out,
+            project_files=[stage / package_name],
+            needsExecutionTool=False,
+            canGetAndSetFMUstate=True,
+            canSerializeFMUstate=True,
+        )
+        module = sys.modules[slave.stem]
+        units = getattr(module, "UNITS", None)
+        if units is None:
+            raise BuildError(f"{source}: no module-level UNITS dict")
+        feedthrough = getattr(module, "FEEDTHROUGH", {})
+        finish_fmu(built, units, feedthrough, source=source)
+        # atomic replace: parallel builders (sweep workers) never see half a file
+        tmp_dest = dest.with_name(f".{dest.name}.{os.getpid()}.tmp")
+        shutil.copyfile(built, tmp_dest)
+        os.replace(tmp_dest, dest)
+
+
+def finish_fmu(fmu: Path, units: dict, feedthrough: dict, source: Path | str = "slave") -> None:
+    """Rewrite modelDescription.xml inside `fmu` with units and a full ModelStructure."""
+    with zipfile.ZipFile(fmu) as z:
+        entries = {name: z.read(name) for name in z.namelist()}
+    root = ET.fromstring(entries["modelDescription.xml"])
+    finish_model_description(root, units, feedthrough, source)
+    ET.indent(root)
+    entries["modelDescription.xml"] = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, data in entries.items():
+            z.writestr(name, data)
+
+
+def finish_model_description(root: ET.Element, units: dict, feedthrough: dict, source) -> None:
+    variables = root.find("ModelVariables")
+    svs = list(variables)
+    index = {sv.get("name"): i + 1 for i, sv in enumerate(svs)}  # FMI indices are 1-based
+
+    used: list[str] = []
+    for sv in svs:
+        real = sv.find("Real")
+        if real is None:
+            continue
+        name = sv.get("name")
+        unit = units.get(name)
+        if unit is None:
+            raise BuildError(f"{source}: UNITS has no entry for Real variable '{name}'")
+        if unit not in UNITS:
+            raise BuildError(f"{source}: unit '{unit}' of '{name}' is not in flapcosim.units.UNITS")
+        real.set("unit", unit)
+        if unit not in used:
+            used.append(unit)
+    unknown = sorted(set(units) - set(index))
+    if unknown:
+        raise BuildError(f"{source}: UNITS names variables that do not exist: {', '.join(unknown)}")
+
+    for old in root.findall("UnitDefinitions"):
+        root.remove(old)
+    if used:
+        unit_defs = ET.Element("UnitDefinitions")
+        for unit in used:
+            exps, factor = UNITS[unit]
+            u = ET.SubElement(unit_defs, "Unit", name=unit)
+            attrs = {b: str(exps[b]) for b in BASE_UNITS if exps.get(b)}
+            if factor != 1.0:
+                attrs["factor"] = repr(factor)
+            ET.SubElement(u, "BaseUnit", attrs)
+        # schema order: ModelExchange?, CoSimulation?, UnitDefinitions?, TypeDefinitions?, ...
+        cs_pos = list(root).index(root.find("CoSimulation"))
+        root.insert(cs_pos + 1, unit_defs)
+
+    inputs = {sv.get("name") for sv in svs if sv.get("causality") == "input"}
+    outputs = [sv for sv in svs if sv.get("causality") == "output"]
+    for out_name, ins in feedthrough.items():
+        if out_name not in {o.get("name") for o in outputs}:
+            raise BuildError(f"{source}: FEEDTHROUGH names '{out_name}', which is not an output")
+        bad = [i for i in ins if i not in inputs]
+        if bad:
+            raise BuildError(f"{source}: FEEDTHROUGH of '{out_name}' names non-inputs: {', '.join(bad)}")
+
+    structure = root.find("ModelStructure")
+    for child in list(structure):
+        structure.remove(child)
+    if outputs:
+        outs = ET.SubElement(structure, "Outputs")
+        for sv in outputs:
+            deps = " ".join(str(index[i]) for i in feedthrough.get(sv.get("name"), []))
+            ET.SubElement(outs, "Unknown", index=str(index[sv.get("name")]), dependencies=deps)
+        # outputs are calculated during initialisation (pythonfmu sets no `initial` on them)
+        init = ET.SubElement(structure, "InitialUnknowns")
+        for sv in outputs:
+            if sv.get("initial") in (None, "calculated", "approx"):
+                ET.SubElement(init, "Unknown", index=str(index[sv.get("name")]))
+
+
+def _main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m flapcosim.fmubuild")
+    ap.add_argument("source_dir", type=Path)
+    ap.add_argument("slave_file")
+    ap.add_argument("package_name")
+    ap.add_argument("dest", type=Path)
+    a = ap.parse_args(argv)
+    try:
+        _build_in_this_process(a.source_dir, a.slave_file, a.package_name, a.dest)
+    except BuildError as e:
+        print(str(e), file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(_main())

@@ -1,0 +1,99 @@
+"""The project's own FMUs: where their sources are, and a build cache.
+
+A scenario names a project FMU by its model identifier (`fmu = "EMA"`); `ensure`
+returns a built FMU that matches the current sources, building it when it is
+missing or stale.  The cache key is a hash of every source file that goes into
+the FMU plus the builder itself, so an edit anywhere rebuilds.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import fmubuild
+
+HERE = Path(__file__).resolve().parent
+
+
+@dataclass(frozen=True)
+class ProjectFMU:
+    identifier: str  # model identifier and file stem: EMA -> EMA.fmu
+    cli_name: str  # `flapcosim build <cli_name>`
+    package_name: str  # top-level name of the physics package inside the FMU (unique per FMU)
+    import_name: str  # the installed package holding the sources
+    slave_file: str = fmubuild.SLAVE_FILE  # the pythonfmu adapter, in the source folder
+
+    @property
+    def source_dir(self) -> Path:
+        import importlib
+
+        return Path(importlib.import_module(self.import_name).__file__).resolve().parent
+
+    def source_hash(self) -> str:
+        h = hashlib.sha256()
+        files = sorted(self.source_dir.glob("*.py")) + [
+            HERE / "fmubuild.py",
+            HERE / "units.py",
+        ]
+        for f in files:
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+        import pythonfmu
+
+        h.update(pythonfmu.__version__.encode())
+        return h.hexdigest()[:16]
+
+
+REGISTRY: dict[str, ProjectFMU] = {
+    p.identifier: p
+    for p in (
+        ProjectFMU("EMA", "ema", "flap_ema", "flapcosim.ema"),
+        ProjectFMU("Linkage", "linkage", "flap_linkage", "flapcosim.linkage"),
+        # two halves of a linear two-mass oscillator: the demo and the master's tests
+        ProjectFMU("OscillatorMass", "oscillator-mass", "flap_demo_mass", "flapcosim.demo", "mass_slave.py"),
+        ProjectFMU("OscillatorCoupling", "oscillator-coupling", "flap_demo_coupling", "flapcosim.demo", "coupling_slave.py"),
+    )
+}
+
+# what `flapcosim build all` builds: the FMUs of the flap system
+PRODUCT_FMUS = ("EMA", "Linkage")
+
+
+def by_cli_name(name: str) -> ProjectFMU:
+    for p in REGISTRY.values():
+        if p.cli_name == name:
+            return p
+    raise KeyError(name)
+
+
+def available(p: ProjectFMU) -> bool:
+    """Whether the sources of `p` exist in this checkout (its slave file is there)."""
+    try:
+        return (p.source_dir / p.slave_file).is_file()
+    except ImportError:
+        return False
+
+
+def cache_dir() -> Path:
+    base = os.environ.get("FLAPCOSIM_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "flapcosim"
+    )
+    return Path(base)
+
+
+def ensure(identifier: str) -> Path:
+    """Path of an up-to-date build of the project FMU `identifier` (built if needed)."""
+    p = REGISTRY[identifier]
+    target = cache_dir() / "fmus" / f"{p.identifier}-{p.source_hash()}" / f"{p.identifier}.fmu"
+    if not target.is_file():
+        fmubuild.build_python_fmu(p.source_dir, p.slave_file, p.package_name, target)
+    return target
+
+
+def build(identifier: str, out_dir: Path) -> Path:
+    """Build the project FMU `identifier` as out_dir/<identifier>.fmu."""
+    p = REGISTRY[identifier]
+    return fmubuild.build_python_fmu(p.source_dir, p.slave_file, p.package_name, Path(out_dir) / f"{p.identifier}.fmu")

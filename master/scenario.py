@@ -1,0 +1,354 @@
+"""Scenario files: TOML read with tomllib, `extends` deep-merged, checked at the boundary.
+
+A scenario is data.  `load` returns it as a plain dict (`resolved`) plus the typed
+pieces the runner needs; every problem is reported with the file and the key
+path (`experiment.step`, `fmus.ema.parameters."prsm.clearance"`), with close
+matches for misspelt keys.  Checks that need the FMUs' model descriptions
+(variables, causalities, units) live in system.py.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import InputError
+from .signals import SignalError, make_signal
+
+TOP_KEYS = {"name", "description", "extends", "experiment", "fmus", "connections", "inputs", "outputs"}
+EXPERIMENT_KEYS = {"start", "stop", "step", "algorithm", "order", "extrapolation", "output_interval"}
+FMU_KEYS = {"fmu", "parameters"}
+CONNECTION_KEYS = {"from", "to"}
+OUTPUT_KEYS = {"variables"}
+ALGORITHMS = ("gauss-seidel", "jacobi")
+# top-level tables other commands add to a scenario (sweep files); `load` ignores them
+EXTENSION_KEYS: set[str] = set()
+
+
+def key_path(*parts) -> str:
+    """`fmus.ema.parameters."prsm.clearance"`: quote parts that hold dots or spaces."""
+    out = []
+    for p in parts:
+        p = str(p)
+        plain = re.fullmatch(r"[A-Za-z0-9_-]+(\[\d+\])?", p)
+        out.append(p if plain else f'"{p}"')
+    return ".".join(out)
+
+
+def close(word: str, options) -> str:
+    m = difflib.get_close_matches(word, list(options), n=3, cutoff=0.5)
+    return f" (did you mean {', '.join(repr(x) for x in m)}?)" if m else ""
+
+
+def read_toml(path: Path) -> dict:
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such scenario file") from None
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"{path}: malformed TOML: {e}") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot read: {e.strerror}") from None
+
+
+def deep_merge(base: dict, over: dict) -> dict:
+    """Tables merge key by key; any other value (arrays included) is replaced."""
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def is_fmu_path(ref: str) -> bool:
+    return ref.endswith(".fmu") or "/" in ref or "\\" in ref
+
+
+def load_raw(path: Path, _seen=()) -> dict:
+    """The scenario at `path` with its `extends` chain merged.
+
+    FMU paths are made absolute relative to the file that names them, so a
+    scenario extending one in another folder still finds its FMUs.
+    """
+    path = Path(path).resolve()
+    if path in _seen:
+        raise InputError(f"{path}: extends: circular ({' -> '.join(p.name for p in _seen + (path,))})")
+    data = read_toml(path)
+    for inst, spec in (data.get("fmus") or {}).items():
+        if isinstance(spec, dict) and isinstance(spec.get("fmu"), str) and is_fmu_path(spec["fmu"]):
+            spec["fmu"] = str((path.parent / spec["fmu"]).resolve())
+    ext = data.pop("extends", None)
+    if ext is None:
+        return data
+    if not isinstance(ext, str):
+        raise InputError(f"{path}: extends: expected a file name (string), got {type(ext).__name__}")
+    base_path = (path.parent / ext).resolve()
+    if not base_path.is_file():
+        raise InputError(f"{path}: extends: no such file {base_path}")
+    return deep_merge(load_raw(base_path, _seen + (path,)), data)
+
+
+# -- overrides: --set and sweep keys ------------------------------------------
+
+def parse_value(text: str):
+    """A --set value: TOML syntax when it parses (1e8, true, "x", [1, 2]), else a bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def split_override_key(key: str) -> list[str]:
+    """`ema.prsm.clearance` -> fmus.ema.parameters."prsm.clearance";
+    `experiment.stop` -> experiment.stop; `inputs."ema.position_command".frequency`."""
+    if key.startswith("experiment."):
+        return ["experiment", key[len("experiment."):]]
+    if key.startswith("inputs."):
+        rest = key[len("inputs."):]
+        if rest.startswith('"'):
+            end = rest.find('"', 1)
+            if end < 0 or not rest[end + 1:].startswith("."):
+                raise InputError(f"override '{key}': expected inputs.\"INSTANCE.VARIABLE\".FIELD")
+            return ["inputs", rest[1:end], rest[end + 2:]]
+        raise InputError(f"override '{key}': quote the input name: inputs.\"INSTANCE.VARIABLE\".FIELD")
+    inst, dot, var = key.partition(".")
+    if not dot or not var:
+        raise InputError(f"override '{key}': expected INSTANCE.VARIABLE=VALUE")
+    return ["fmus", inst, "parameters", var]
+
+
+def apply_override(data: dict, key: str, value) -> None:
+    parts = split_override_key(key)
+    if parts[0] == "fmus" and parts[1] not in (data.get("fmus") or {}):
+        raise InputError(f"override '{key}': no instance '{parts[1]}'{close(parts[1], data.get('fmus') or {})}")
+    if parts[0] == "inputs" and parts[1] not in (data.get("inputs") or {}):
+        raise InputError(f"override '{key}': no master input '{parts[1]}'{close(parts[1], data.get('inputs') or {})}")
+    node = data
+    for p in parts[:-1]:
+        node = node.setdefault(p, {})
+    node[parts[-1]] = value
+
+
+# -- the checked scenario ---------------------------------------------------------
+
+@dataclass
+class Experiment:
+    start: float = 0.0
+    stop: float = 1.0
+    step: float = 1e-3
+    algorithm: str = "gauss-seidel"
+    order: list[str] | None = None
+    extrapolation: int = 0
+    output_interval: float | None = None
+
+    @property
+    def n_steps(self) -> int:
+        return int(round((self.stop - self.start) / self.step))
+
+    @property
+    def output_every(self) -> int:
+        if self.output_interval is None:
+            return 1
+        return int(round(self.output_interval / self.step))
+
+
+@dataclass
+class Scenario:
+    file: Path
+    name: str
+    experiment: Experiment
+    fmus: dict[str, dict]  # instance -> {"fmu": ref, "parameters": {...}}
+    connections: list[tuple[str, str]]  # ("inst.var", "inst.var")
+    inputs: dict[str, dict]  # "inst.var" -> signal spec
+    outputs: list[str] | None
+    resolved: dict = field(default_factory=dict)  # the merged data, as applied
+
+
+def _type_name(v) -> str:
+    return {bool: "boolean", int: "integer", float: "float", str: "string", list: "array", dict: "table"}.get(
+        type(v), type(v).__name__)
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def check(data: dict, file: Path) -> Scenario:
+    """Check the scenario's own structure; raise InputError listing every problem."""
+    problems: list[str] = []
+
+    def bad(path: tuple, msg: str):
+        problems.append(f"{file}: {key_path(*path)}: {msg}")
+
+    for k in data:
+        if k not in TOP_KEYS | EXTENSION_KEYS:
+            bad((k,), f"unknown key{close(k, TOP_KEYS)}")
+
+    name = data.get("name", file.stem)
+    if not isinstance(name, str) or not name:
+        bad(("name",), "expected a non-empty string")
+        name = file.stem
+
+    exp_data = data.get("experiment", {})
+    exp = Experiment()
+    if not isinstance(exp_data, dict):
+        bad(("experiment",), f"expected a table, got {_type_name(exp_data)}")
+        exp_data = {}
+    for k, v in exp_data.items():
+        if k not in EXPERIMENT_KEYS:
+            bad(("experiment", k), f"unknown key{close(k, EXPERIMENT_KEYS)}")
+        elif k in ("start", "stop", "step", "output_interval"):
+            if not _number(v) or not math.isfinite(v):
+                bad(("experiment", k), f"expected a number, got {_type_name(v)} {v!r}")
+            else:
+                setattr(exp, k, float(v))
+        elif k == "algorithm":
+            if v not in ALGORITHMS:
+                bad(("experiment", k), f"unknown algorithm {v!r}: use {' or '.join(repr(a) for a in ALGORITHMS)}"
+                    f"{close(str(v), ALGORITHMS)}")
+            else:
+                exp.algorithm = v
+        elif k == "extrapolation":
+            if v not in (0, 1) or isinstance(v, bool):
+                bad(("experiment", k), f"expected 0 (hold) or 1 (linear), got {v!r}")
+            else:
+                exp.extrapolation = int(v)
+        elif k == "order":
+            if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+                bad(("experiment", k), "expected an array of instance names")
+            else:
+                exp.order = list(v)
+    if exp.step <= 0:
+        bad(("experiment", "step"), f"must be positive, got {exp.step!r}")
+    if exp.stop <= exp.start:
+        bad(("experiment", "stop"), f"must be greater than start ({exp.start!r}), got {exp.stop!r}")
+    if exp.step > 0 and exp.stop > exp.start:
+        n = (exp.stop - exp.start) / exp.step
+        if abs(n - round(n)) > 1e-6 * max(1.0, n):
+            bad(("experiment", "stop"), f"stop - start = {exp.stop - exp.start!r} is not a whole number of steps of {exp.step!r}")
+        if exp.output_interval is not None:
+            m = exp.output_interval / exp.step
+            if exp.output_interval <= 0 or round(m) < 1 or abs(m - round(m)) > 1e-9 * max(1.0, m):
+                bad(("experiment", "output_interval"),
+                    f"{exp.output_interval!r} is not a whole multiple of the step {exp.step!r}")
+
+    fmus: dict[str, dict] = {}
+    fmus_data = data.get("fmus")
+    if not isinstance(fmus_data, dict) or not fmus_data:
+        bad(("fmus",), "expected a table with at least one instance ([fmus.NAME] fmu = ...)")
+        fmus_data = {}
+    for inst, spec in fmus_data.items():
+        if "." in inst:
+            bad(("fmus", inst), "an instance name may not contain '.'")
+        if not isinstance(spec, dict):
+            bad(("fmus", inst), f"expected a table, got {_type_name(spec)}")
+            continue
+        for k in spec:
+            if k not in FMU_KEYS:
+                bad(("fmus", inst, k), f"unknown key{close(k, FMU_KEYS)}")
+        ref = spec.get("fmu")
+        if not isinstance(ref, str) or not ref:
+            bad(("fmus", inst, "fmu"), "expected a project FMU name or a path to an .fmu file")
+            continue
+        params = spec.get("parameters", {})
+        if not isinstance(params, dict):
+            bad(("fmus", inst, "parameters"), f"expected a table, got {_type_name(params)}")
+            params = {}
+        fmus[inst] = {"fmu": ref, "parameters": dict(params)}
+
+    if exp.order is not None:
+        for i, inst in enumerate(exp.order):
+            if inst not in fmus:
+                bad(("experiment", "order"), f"unknown instance {inst!r}{close(inst, fmus)}")
+        missing = [i for i in fmus if i not in exp.order]
+        if missing or len(set(exp.order)) != len(exp.order):
+            bad(("experiment", "order"), f"must name every instance once (missing: {', '.join(missing) or 'none'})")
+
+    connections = []
+    conns = data.get("connections", [])
+    if not isinstance(conns, list):
+        bad(("connections",), "expected an array of tables ([[connections]])")
+        conns = []
+    for i, c in enumerate(conns):
+        where = (f"connections[{i}]",)
+        if not isinstance(c, dict):
+            bad(where, "expected a table with from and to")
+            continue
+        for k in c:
+            if k not in CONNECTION_KEYS:
+                bad(where + (k,), f"unknown key{close(k, CONNECTION_KEYS)}")
+        src, dst = c.get("from"), c.get("to")
+        ok = True
+        for k, v in (("from", src), ("to", dst)):
+            if not isinstance(v, str) or "." not in v:
+                bad(where + (k,), f"expected 'INSTANCE.VARIABLE', got {v!r}")
+                ok = False
+        if ok:
+            connections.append((src, dst))
+
+    inputs = {}
+    inputs_data = data.get("inputs", {})
+    if not isinstance(inputs_data, dict):
+        bad(("inputs",), "expected a table of signals")
+        inputs_data = {}
+    for target, spec in inputs_data.items():
+        if not isinstance(spec, dict):
+            bad(("inputs", target), "expected a table with signal = ...")
+            continue
+        if "." not in target:
+            bad(("inputs", target), "expected an 'INSTANCE.VARIABLE' name")
+            continue
+        try:
+            make_signal(spec)
+        except SignalError as e:
+            bad(("inputs", target, e.field), str(e))
+            continue
+        inputs[target] = dict(spec)
+
+    outputs = None
+    out_data = data.get("outputs", {})
+    if not isinstance(out_data, dict):
+        bad(("outputs",), "expected a table")
+        out_data = {}
+    for k in out_data:
+        if k not in OUTPUT_KEYS:
+            bad(("outputs", k), f"unknown key{close(k, OUTPUT_KEYS)}")
+    if "variables" in out_data:
+        v = out_data["variables"]
+        if not isinstance(v, list) or not all(isinstance(x, str) and "." in x for x in v):
+            bad(("outputs", "variables"), "expected an array of 'INSTANCE.VARIABLE' names")
+        else:
+            outputs = list(v)
+
+    if problems:
+        raise InputError(*problems)
+    resolved = copy.deepcopy(data)
+    resolved["name"] = name
+    resolved["experiment"] = {
+        "start": exp.start, "stop": exp.stop, "step": exp.step, "algorithm": exp.algorithm,
+        "order": exp.order or list(fmus), "extrapolation": exp.extrapolation,
+        "output_interval": exp.output_interval if exp.output_interval is not None else exp.step,
+    }
+    return Scenario(file, name, exp, fmus, connections, inputs, outputs, resolved)
+
+
+def load(path, overrides: list[tuple[str, object]] = (), stop_time=None, step=None) -> Scenario:
+    """Read, merge, override and check a scenario file."""
+    path = Path(path)
+    data = load_raw(path)
+    for key, value in overrides:
+        apply_override(data, key, value)
+    if stop_time is not None:
+        data.setdefault("experiment", {})["stop"] = stop_time
+    if step is not None:
+        data.setdefault("experiment", {})["step"] = step
+    return check(data, path.resolve())
+

@@ -1,0 +1,243 @@
+"""The system of a scenario: FMU instances, their variables, connections, master inputs.
+
+`describe` reads every FMU's model description and checks the scenario against
+it (variables, causalities, types, units, one source per input), collecting
+every problem before raising.  `instantiate` then creates the slaves and applies
+start values in the two FMI phases.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import project_fmus
+from .errors import InputError, SimulationError
+from .fmi import ModelInfo, Slave, Variable, read_model
+from .scenario import Scenario, close, is_fmu_path, key_path
+from .signals import make_signal
+
+
+@dataclass
+class Connection:
+    src: str  # instance
+    src_var: Variable
+    dst: str
+    dst_var: Variable
+    where: str  # key path in the scenario, for messages
+
+    @property
+    def label(self) -> str:
+        return f"{self.src}.{self.src_var.name} -> {self.dst}.{self.dst_var.name}"
+
+
+@dataclass
+class MasterInput:
+    dst: str
+    var: Variable
+    signal: object  # callable t -> value
+    spec: dict
+
+
+@dataclass
+class System:
+    scenario: Scenario
+    models: dict[str, ModelInfo]
+    connections: list[Connection]
+    master_inputs: list[MasterInput]
+    recorded: list[tuple[str, Variable]]
+    order: list[str]
+    slaves: dict[str, Slave] = field(default_factory=dict)
+
+    def free(self):
+        for s in self.slaves.values():
+            s.free()
+        self.slaves.clear()
+
+
+def resolve_fmu(ref: str, where: str) -> Path:
+    """A path to an FMU file for a scenario's `fmu = ...` (project FMUs are built on demand)."""
+    if is_fmu_path(ref):
+        return Path(ref)
+    if ref not in project_fmus.REGISTRY:
+        raise InputError(f"{where}: {ref!r} is neither a project FMU ({', '.join(project_fmus.REGISTRY)})"
+                         f" nor a path to an .fmu file{close(ref, project_fmus.REGISTRY)}")
+    if not project_fmus.available(project_fmus.REGISTRY[ref]):
+        raise InputError(f"{where}: project FMU {ref!r} has no sources in this installation")
+    try:
+        return project_fmus.ensure(ref)
+    except project_fmus.fmubuild.BuildError as e:
+        raise InputError(f"{where}: {e}") from None
+
+
+def effective_initial(v: Variable) -> str | None:
+    """FMI 2.0 default of the `initial` attribute (spec table in 2.2.7)."""
+    if v.initial:
+        return v.initial
+    if v.variability == "constant" or v.causality == "parameter":
+        return "exact"
+    if v.causality in ("output", "local", "calculatedParameter"):
+        return "calculated"
+    return None
+
+
+def settable_before_init(v: Variable) -> bool:
+    return v.variability != "constant" and effective_initial(v) in ("exact", "approx")
+
+
+def type_problem(v: Variable, value) -> str | None:
+    ok = {
+        "Real": isinstance(value, (int, float)) and not isinstance(value, bool),
+        "Integer": isinstance(value, int) and not isinstance(value, bool),
+        "Enumeration": isinstance(value, int) and not isinstance(value, bool),
+        "Boolean": isinstance(value, bool),
+        "String": isinstance(value, str),
+    }.get(v.type, False)
+    if ok:
+        return None
+    return f"{v.type} variable, got {type(value).__name__} {value!r}"
+
+
+def units_compatible(a: ModelInfo, va: Variable, b: ModelInfo, vb: Variable) -> bool:
+    if not va.unit or not vb.unit or va.unit == vb.unit:
+        return True
+    ua, ub = a.units.get(va.unit), b.units.get(vb.unit)
+    if ua is None or ub is None:  # names differ and at least one is undefined: cannot tell, accept
+        return True
+    return ua[0] == ub[0] and abs(ua[1] - ub[1]) <= 1e-12 * abs(ua[1])
+
+
+def describe(sc: Scenario) -> System:
+    problems: list[str] = []
+    f = sc.file
+
+    models: dict[str, ModelInfo] = {}
+    for inst, spec in sc.fmus.items():
+        where = f"{f}: {key_path('fmus', inst, 'fmu')}"
+        try:
+            models[inst] = read_model(resolve_fmu(spec["fmu"], where))
+        except InputError as e:
+            problems.extend(p if p.startswith(str(f)) else f"{where}: {p}" for p in e.problems)
+
+    def lookup(ref: str, where: str) -> tuple[str, Variable] | None:
+        inst, _, var = ref.partition(".")
+        if inst not in sc.fmus:
+            problems.append(f"{where}: unknown instance {inst!r}{close(inst, sc.fmus)}")
+            return None
+        if inst not in models:
+            return None  # its FMU failed to load, already reported
+        vars_ = models[inst].variables
+        if var not in vars_:
+            problems.append(f"{where}: instance '{inst}' has no variable {var!r}{close(var, vars_)}")
+            return None
+        return inst, vars_[var]
+
+    for inst, spec in sc.fmus.items():
+        if inst not in models:
+            continue
+        vars_ = models[inst].variables
+        for name, value in spec["parameters"].items():
+            where = f"{f}: {key_path('fmus', inst, 'parameters', name)}"
+            v = vars_.get(name)
+            if v is None:
+                problems.append(f"{where}: instance '{inst}' has no variable {name!r}{close(name, vars_)}")
+                continue
+            if not settable_before_init(v):
+                problems.append(f"{where}: cannot be set (causality {v.causality}, variability {v.variability},"
+                                f" initial {effective_initial(v)})")
+                continue
+            tp = type_problem(v, value)
+            if tp:
+                problems.append(f"{where}: wrong type: {tp}")
+
+    connections: list[Connection] = []
+    sources: dict[tuple[str, str], str] = {}
+    for i, (src, dst) in enumerate(sc.connections):
+        where = f"{f}: connections[{i}]"
+        a = lookup(src, f"{where}.from")
+        b = lookup(dst, f"{where}.to")
+        if a is None or b is None:
+            continue
+        (si, sv), (di, dv) = a, b
+        ok = True
+        if sv.causality != "output":
+            problems.append(f"{where}.from: '{src}' is {'an' if sv.causality[0] in 'aeiou' else 'a'} {sv.causality},"
+                            f" not an output")
+            ok = False
+        if dv.causality != "input":
+            problems.append(f"{where}.to: '{dst}' is {'an' if dv.causality[0] in 'aeiou' else 'a'} {dv.causality},"
+                            f" not an input")
+            ok = False
+        if ok and sv.type != dv.type and not ({sv.type, dv.type} <= {"Integer", "Enumeration"}):
+            problems.append(f"{where}: type mismatch: '{src}' is {sv.type}, '{dst}' is {dv.type}")
+            ok = False
+        if ok and sv.type == "String":
+            problems.append(f"{where}: String connections are not supported")
+            ok = False
+        if ok and not units_compatible(models[si], sv, models[di], dv):
+            problems.append(f"{where}: incompatible units: '{src}' [{sv.unit}] -> '{dst}' [{dv.unit}]")
+            ok = False
+        key = (di, dv.name)
+        if key in sources:
+            problems.append(f"{where}.to: input '{dst}' already has a source ({sources[key]})")
+            ok = False
+        sources[key] = f"connections[{i}] from '{src}'"
+        if ok:
+            connections.append(Connection(si, sv, di, dv, where))
+
+    master_inputs: list[MasterInput] = []
+    for target, spec in sc.inputs.items():
+        where = f"{f}: {key_path('inputs', target)}"
+        t = lookup(target, where)
+        if t is None:
+            continue
+        inst, v = t
+        if v.causality != "input":
+            problems.append(f"{where}: '{target}' is a {v.causality}, not an input")
+            continue
+        if v.type != "Real":
+            problems.append(f"{where}: signals drive Real inputs; '{target}' is {v.type}")
+            continue
+        key = (inst, v.name)
+        if key in sources:
+            problems.append(f"{where}: input '{target}' already has a source ({sources[key]})")
+            continue
+        sources[key] = "a master signal"
+        master_inputs.append(MasterInput(inst, v, make_signal(spec), spec))
+
+    recorded: list[tuple[str, Variable]] = []
+    if sc.outputs is None:
+        for inst, m in models.items():
+            recorded.extend((inst, v) for v in m.variables.values() if v.causality == "output")
+    else:
+        for i, ref in enumerate(sc.outputs):
+            t = lookup(ref, f"{f}: outputs.variables[{i}]")
+            if t is not None:
+                if t[1].type == "String":
+                    problems.append(f"{f}: outputs.variables[{i}]: String variables cannot be recorded")
+                else:
+                    recorded.append(t)
+
+    if problems:
+        raise InputError(*problems)
+    order = sc.experiment.order or list(sc.fmus)
+    return System(sc, models, connections, master_inputs, recorded, order)
+
+
+def instantiate(system: System, log=None) -> None:
+    """Create every slave, set up the experiment and apply parameter start values.
+
+    Leaves the slaves in the instantiated phase: the master enters
+    initialisation mode itself, where inputs get their values.
+    """
+    exp = system.scenario.experiment
+    for inst in system.order:
+        s = Slave(inst, system.models[inst], log)
+        system.slaves[inst] = s
+        s.setup_experiment(exp.start, exp.stop)
+        for name, value in system.scenario.fmus[inst]["parameters"].items():
+            try:
+                s.set_value(system.models[inst].variables[name], value)
+            except SimulationError as e:
+                where = key_path("fmus", inst, "parameters", name)
+                raise InputError(f"{system.scenario.file}: {where}: value {value!r} rejected: {e}") from None

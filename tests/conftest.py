@@ -1,0 +1,54 @@
+"""Shared fixtures: the project's FMUs built from the current sources, once per test session.
+
+The session gets its own build and extraction cache (FLAPCOSIM_CACHE), so the
+tests always build the FMUs they run from the sources under test; subprocesses
+(the CLI, sweep workers) inherit it.
+"""
+
+import os
+
+import pytest
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _session_cache(tmp_path_factory):
+    path = tmp_path_factory.mktemp("flapcosim-cache")
+    old = os.environ.get("FLAPCOSIM_CACHE")
+    os.environ["FLAPCOSIM_CACHE"] = str(path)
+    yield path
+    if old is None:
+        os.environ.pop("FLAPCOSIM_CACHE", None)
+    else:
+        os.environ["FLAPCOSIM_CACHE"] = old
+
+
+@pytest.fixture(scope="session")
+def project_fmu(_session_cache):
+    """project_fmu("EMA") -> path of EMA.fmu built from this checkout's sources."""
+    from flapcosim import project_fmus
+
+    def get(identifier: str):
+        return project_fmus.ensure(identifier)
+
+    return get
+
+
+def pytest_sessionfinish(session, exitstatus):
+    session.config._flapcosim_exitstatus = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    """Leave without interpreter teardown, keeping pytest's exit status.
+
+    The session loads pythonfmu FMUs into this process; their teardown during
+    interpreter shutdown can corrupt the heap (exit 134 after every test passed,
+    seen with the numba-compiled EMA).  By now pytest has printed its summary.
+    """
+    status = getattr(config, "_flapcosim_exitstatus", None)
+    if status is None:
+        return
+    import sys
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)

@@ -1,0 +1,41 @@
+"""Fixtures of the master's tests: the demo oscillator FMUs and a C FMU compiled here."""
+
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).parent
+
+
+@pytest.fixture(scope="session")
+def oscillator(project_fmu):
+    """Paths of the two halves of the linear two-mass oscillator (pythonfmu FMUs)."""
+    return {"mass": project_fmu("OscillatorMass"), "coupling": project_fmu("OscillatorCoupling")}
+
+
+@pytest.fixture(scope="session")
+def lag_fmu(tmp_path_factory):
+    """A first-order lag FMU written in C, compiled with the system compiler against fmpy's FMI headers."""
+    import fmpy
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.fail("no C compiler (cc/gcc) on this machine: the C-FMU tests need one")
+    headers = Path(fmpy.__file__).parent / "c-code"
+    out = tmp_path_factory.mktemp("lag")
+    lib = out / "lag.so"
+    subprocess.run([cc, "-shared", "-fPIC", "-O2", f"-I{headers}", str(HERE / "c_fmu" / "lag.c"), "-o", str(lib),
+                    "-lm"], check=True)
+    fmu = out / "Lag.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.write(HERE / "c_fmu" / "modelDescription.xml", "modelDescription.xml")
+        z.write(lib, "binaries/linux64/lag.so")
+    return fmu
+
+
+def write_scenario(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
