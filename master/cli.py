@@ -99,6 +99,31 @@ def cmd_build(a) -> int:
     return 0
 
 
+# Verbs that live in their own modules: each has add_arguments(parser) and
+# run(args) -> exit code, and keeps its top-level imports light (numpy at most).
+MODULE_VERBS = {
+    "sweep": ("flapcosim.sweep", "run a parameter sweep on local processes or a Dask cluster"),
+    "compare": ("flapcosim.compare", "compare a sweep's or a report's metrics with a stored reference"),
+    "report": ("flapcosim.report", "reproduce the paper's results and write a report"),
+    "export-ssp": ("flapcosim.ssp", "export a scenario as an SSP 1.0 package"),
+    "validate": ("flapcosim.validate", "check an FMU: the project's checks and fmpy's"),
+    "env": ("flapcosim.hostenv", "print what a C host needs to run a pythonfmu FMU"),
+}
+
+
+def _add_module_verbs(sub) -> None:
+    import importlib
+    import importlib.util
+
+    for verb, (module, help_) in MODULE_VERBS.items():
+        if importlib.util.find_spec(module) is None:
+            continue  # not written yet
+        mod = importlib.import_module(module)
+        sp = sub.add_parser(verb, help=help_)
+        mod.add_arguments(sp)
+        sp.set_defaults(func=mod.run)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="flapcosim", description="FMI 2.0 co-simulation of an electromechanical flap actuation system")
     p.add_argument("--debug", action="store_true", help="show tracebacks")
@@ -126,6 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("which", nargs="?", default="all", help="ema, linkage or all")
     b.add_argument("--out", default=".", help="folder for EMA.fmu / Linkage.fmu")
     b.set_defaults(func=cmd_build)
+
+    _add_module_verbs(sub)
 
     for sp in sub.choices.values():  # --debug is accepted after the verb too
         sp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
