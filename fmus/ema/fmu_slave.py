@@ -1,0 +1,122 @@
+"""EMA: pythonfmu adapter of the electromechanical actuator (flapcosim.ema, shipped as flap_ema).
+
+Declarations only; the physics and the stepping live in flap_ema.  Every parameter of
+flap_ema.parameters is an FMI parameter with its unit; `inverter.model` (Integer) picks the
+average-value (0) or switching (1) inverter.
+"""
+
+import pickle
+
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+
+from flap_ema.kernel import Y_NAMES
+from flap_ema.model import EmaModel
+from flap_ema.parameters import PARAMETERS
+from flap_ema.parameters import UNITS as PARAMETER_UNITS
+
+INPUTS = (
+    ("position_command", "m", "commanded EMA output displacement"),
+    ("rod_position", "m", "rod displacement measured at the EMA output (position-loop feedback)"),
+    ("rod_force", "N", "axial force in the actuating rod, positive in compression (acts on the nut/rod mass)"),
+)
+OUTPUTS = {
+    "nut_velocity": ("m/s", "velocity of the EMA output point (nut/rod mass): drives the linkage"),
+    "nut_position": ("m", "displacement of the EMA output point (nut/rod mass)"),
+    "motor_speed": ("rad/s", "rotor speed relative to the housing"),
+    "motor_angle": ("rad", "rotor angle relative to the housing"),
+    "i_d": ("A", "d-axis stator current (phase peak)"),
+    "i_q": ("A", "q-axis stator current (phase peak)"),
+    "u_d": ("V", "d-axis voltage command of the inverter (limited, phase peak)"),
+    "u_q": ("V", "q-axis voltage command of the inverter (limited, phase peak)"),
+    "motor_torque": ("N.m", "electromagnetic torque"),
+    "prsm_force": ("N", "axial force of the screw on the nut, positive outward (= rod force in a static balance)"),
+    "anchorage_deflection": ("m", "housing displacement on the anchorage, positive outward"),
+}
+
+UNITS = {**PARAMETER_UNITS, **{n: u for n, u, _ in INPUTS}, **{n: u for n, (u, _) in OUTPUTS.items()}}
+# every output is a function of the state: no direct feed-through
+FEEDTHROUGH = {}
+
+
+class EMA(Fmi2Slave):
+    author = "flapcosim"
+    description = "Direct-drive EMA: PMSM (id=0), position/speed/current cascade, SVPWM inverter, roller screw, anchorage"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        # pythonfmu 0.7.0 drops one reference too many to log_queue when a slave
+        # raises; the list is then freed under the slave and the host's garbage
+        # collector crashes.  Spare references keep it alive.
+        self._log_queue_pins = [self.log_queue] * 16
+        self.model = EmaModel()
+        self.inputs = {n: 0.0 for n, _, _ in INPUTS}
+        self.t0 = 0.0
+        par = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
+        for p in PARAMETERS:
+            self.register_variable(
+                Real(p.name, description=f"{p.description} [{p.tag}]", getter=self._param_getter(p.name),
+                     setter=self._param_setter(p.name), **par), nested=False)
+        self.register_variable(
+            Integer("inverter.model", description="inverter model: 0 = SVPWM average value, 1 = switching",
+                    getter=lambda: self.model.inverter_model, setter=self._set_inverter_model, **par),
+            nested=False)
+        for name, _, desc in INPUTS:
+            self.register_variable(
+                Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous, description=desc,
+                     getter=self._input_getter(name), setter=self._input_setter(name)), nested=False)
+        for i, name in enumerate(Y_NAMES):
+            self.register_variable(
+                Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                     description=OUTPUTS[name][1], getter=self._output_getter(i)), nested=False)
+
+    # getters/setters bound by name (closures: the names contain dots)
+    def _param_getter(self, name):
+        return lambda: self.model.parameters[name]
+
+    def _param_setter(self, name):
+        def setter(value):
+            self.model.parameters[name] = float(value)
+        return setter
+
+    def _set_inverter_model(self, value):
+        self.model.inverter_model = int(value)
+
+    def _input_getter(self, name):
+        return lambda: self.inputs[name]
+
+    def _input_setter(self, name):
+        def setter(value):
+            self.inputs[name] = float(value)
+        return setter
+
+    def _output_getter(self, i):
+        return lambda: float(self.model.y[i])
+
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self.t0 = float(start_time)
+
+    def enter_initialization_mode(self):
+        self.model.initialize(self.t0)  # compiles the kernel (cached) on first use
+
+    def exit_initialization_mode(self):
+        self.model.initialize(self.t0)  # parameters may have been set during initialization
+
+    def do_step(self, current_time, step_size):
+        i = self.inputs
+        return self.model.step(current_time, step_size, i["position_command"], i["rod_position"], i["rod_force"])
+
+    def _get_fmu_state(self):
+        return {"model": self.model.get_state(), "inputs": dict(self.inputs), "t0": self.t0}
+
+    def _set_fmu_state(self, state):
+        self.model.set_state(state["model"])
+        self.inputs = dict(state["inputs"])
+        self.t0 = state["t0"]
+
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @staticmethod
+    def _fmu_state_from_bytes(state):
+        return pickle.loads(state)

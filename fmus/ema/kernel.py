@@ -1,0 +1,180 @@
+"""Compiled stepping kernel: discrete three-loop controller + inverter + RK4 substeps.
+
+`advance` moves the EMA from t to t_end with the inputs held.  Controller samples fall on
+the fixed grid t0 + k/f_current (k counts current samples; the speed and position loops
+run every n-th of them), independent of the caller's communication steps.  Between
+samples the continuous dynamics are integrated with classical RK4 substeps no longer than
+`solver.max_substep` (and, for the switching inverter, a carrier period / substeps_per_carrier).
+
+Everything that evolves lives in three arrays: x (continuous), d (discrete floats), k (counters).
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .control import current_pi_step, pi_step
+from .dynamics import I_D, I_Q, NX, OMEGA, THETA, V_N, X_H, X_N, derivatives, prsm_force
+from .inverter import leg_average, legs_to_alpha_beta, svpwm_duties
+from .parameters import (P_FI, P_FPWM, P_FV, P_FX, P_HMAX, P_IMAX, P_KII, P_KIV, P_KIX, P_KPI, P_KPV,
+                         P_KPX, P_LD, P_LEAD, P_LQ, P_NPWM, P_PN, P_PSI, P_VDC, P_WMAX, P_X0)
+from .pmsm import electromagnetic_torque, inverse_park, park
+
+# discrete state d
+D_INT_X, D_INT_V, D_INT_D, D_INT_Q, D_W_REF, D_IQ_REF, D_UD, D_UQ, D_DA, D_DB, D_DC, D_T0 = range(12)
+ND = 12
+DISCRETE_NAMES = ("int_position", "int_speed", "int_d", "int_q", "speed_ref", "iq_ref", "u_d", "u_q",
+                  "duty_a", "duty_b", "duty_c", "t0")
+# counters k
+K_SAMPLE = 0
+NK = 1
+# outputs y
+Y_NAMES = ("nut_velocity", "nut_position", "motor_speed", "motor_angle", "i_d", "i_q", "u_d", "u_q",
+           "motor_torque", "prsm_force", "anchorage_deflection")
+NY = len(Y_NAMES)
+
+TWO_PI = 2.0 * math.pi
+SQRT3 = math.sqrt(3.0)
+
+
+def initial_state(p, t0):
+    """(x, d, k) at rest at the initial position, first controller sample due at t0."""
+    x = np.zeros(NX)
+    x[X_N] = p[P_X0]
+    x[THETA] = p[P_X0] * TWO_PI / p[P_LEAD]
+    d = np.zeros(ND)
+    d[D_T0] = t0
+    k = np.zeros(NK, dtype=np.int64)
+    return x, d, k
+
+
+@njit(cache=True)
+def controller_sample(x, d, k, cmd, rod_pos, p, mode):
+    """One current-loop sample (and the speed / position loops when their turn comes)."""
+    ts = 1.0 / p[P_FI]
+    n = k[K_SAMPLE]
+    nv = int(round(p[P_FI] / p[P_FV]))
+    nx = int(round(p[P_FI] / p[P_FX]))
+    ratio = TWO_PI / p[P_LEAD]
+    if n % nx == 0:
+        v_max = p[P_WMAX] / ratio  # speed limit expressed at the nut
+        v_ref, d[D_INT_X] = pi_step(cmd - rod_pos, d[D_INT_X], p[P_KPX], p[P_KIX], nx * ts, v_max)
+        d[D_W_REF] = v_ref * ratio
+    if n % nv == 0:
+        d[D_IQ_REF], d[D_INT_V] = pi_step(d[D_W_REF] - x[OMEGA], d[D_INT_V], p[P_KPV], p[P_KIV], nv * ts,
+                                          p[P_IMAX])
+    u_max = p[P_VDC] / SQRT3
+    d[D_UD], d[D_UQ], d[D_INT_D], d[D_INT_Q] = current_pi_step(
+        0.0, d[D_IQ_REF], x[I_D], x[I_Q], d[D_INT_D], d[D_INT_Q], p[P_KPI], p[P_KII], ts, u_max)
+    if mode == 1:
+        # angle advanced by half a sample: the mean rotor angle while this command is held
+        th = p[P_PN] * (x[THETA] + 0.5 * ts * x[OMEGA])
+        ua, ub = inverse_park(d[D_UD], d[D_UQ], th)
+        d[D_DA], d[D_DB], d[D_DC] = svpwm_duties(ua, ub, p[P_VDC])
+    k[K_SAMPLE] = n + 1
+
+
+@njit(cache=True)
+def _rk4_avg(x, h, ud, uq, rod_force, p, k1, k2, k3, k4, xt):
+    derivatives(x, ud, uq, rod_force, p, k1)
+    for i in range(NX):
+        xt[i] = x[i] + 0.5 * h * k1[i]
+    derivatives(xt, ud, uq, rod_force, p, k2)
+    for i in range(NX):
+        xt[i] = x[i] + 0.5 * h * k2[i]
+    derivatives(xt, ud, uq, rod_force, p, k3)
+    for i in range(NX):
+        xt[i] = x[i] + h * k3[i]
+    derivatives(xt, ud, uq, rod_force, p, k4)
+    for i in range(NX):
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True)
+def _deriv_ab(x, ua, ub, rod_force, p, dx):
+    ud, uq = park(ua, ub, p[P_PN] * x[THETA])
+    derivatives(x, ud, uq, rod_force, p, dx)
+
+
+@njit(cache=True)
+def _rk4_ab(x, h, ua, ub, rod_force, p, k1, k2, k3, k4, xt):
+    _deriv_ab(x, ua, ub, rod_force, p, k1)
+    for i in range(NX):
+        xt[i] = x[i] + 0.5 * h * k1[i]
+    _deriv_ab(xt, ua, ub, rod_force, p, k2)
+    for i in range(NX):
+        xt[i] = x[i] + 0.5 * h * k2[i]
+    _deriv_ab(xt, ua, ub, rod_force, p, k3)
+    for i in range(NX):
+        xt[i] = x[i] + h * k3[i]
+    _deriv_ab(xt, ua, ub, rod_force, p, k4)
+    for i in range(NX):
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True)
+def outputs(x, d, p, y):
+    """Fill the output vector y from the state."""
+    y[0] = x[V_N]
+    y[1] = x[X_N]
+    y[2] = x[OMEGA]
+    y[3] = x[THETA]
+    y[4] = x[I_D]
+    y[5] = x[I_Q]
+    y[6] = d[D_UD]
+    y[7] = d[D_UQ]
+    y[8] = electromagnetic_torque(x[I_D], x[I_Q], p[P_LD], p[P_LQ], p[P_PN], p[P_PSI])
+    y[9] = prsm_force(x, p)
+    y[10] = x[X_H]
+
+
+@njit(cache=True)
+def advance(x, d, k, t, t_end, cmd, rod_pos, rod_force, p, mode, y):
+    """Advance the EMA from t to t_end (inputs held). Returns 0, or 1 on a non-finite state."""
+    ts = 1.0 / p[P_FI]
+    t0 = d[D_T0]
+    tol = 1e-9 * ts
+    h_max = p[P_HMAX]
+    period = 1.0 / p[P_FPWM]
+    if mode == 1:
+        h_max = min(h_max, period / p[P_NPWM])
+    k1 = np.empty(NX)
+    k2 = np.empty(NX)
+    k3 = np.empty(NX)
+    k4 = np.empty(NX)
+    xt = np.empty(NX)
+    while True:
+        t_sample = t0 + k[K_SAMPLE] * ts
+        if t_sample <= t + tol:
+            controller_sample(x, d, k, cmd, rod_pos, p, mode)
+            continue
+        # a sample within tol of the step's end belongs to the next step, which
+        # brings the inputs of that instant: the rule must not depend on how the
+        # host rounds its communication times
+        t_stop = t_end if t_sample >= t_end - tol else t_sample
+        span = t_stop - t
+        if span > 0.0:
+            n = int(math.ceil(span / h_max - 1e-9))
+            if n < 1:
+                n = 1
+            h = span / n
+            for i in range(n):
+                if mode == 1:
+                    ta = t + i * h - t0
+                    tb = ta + h
+                    sa = leg_average(ta, tb, d[D_DA], period)
+                    sb = leg_average(ta, tb, d[D_DB], period)
+                    sc = leg_average(ta, tb, d[D_DC], period)
+                    ua, ub = legs_to_alpha_beta(sa, sb, sc, p[P_VDC])
+                    _rk4_ab(x, h, ua, ub, rod_force, p, k1, k2, k3, k4, xt)
+                else:
+                    _rk4_avg(x, h, d[D_UD], d[D_UQ], rod_force, p, k1, k2, k3, k4, xt)
+        t = t_stop
+        if t_stop >= t_end:
+            break
+    outputs(x, d, p, y)
+    for i in range(NX):
+        if not math.isfinite(x[i]):
+            return 1
+    return 0
