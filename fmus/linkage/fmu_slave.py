@@ -1,0 +1,124 @@
+"""Linkage: pythonfmu adapter of the planar flap linkage (flap_linkage package inside the FMU)."""
+
+import pickle
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+
+from flap_linkage.model import OUTPUT_NAMES, LinkageModel
+from flap_linkage.parameters import TABLE
+
+_OUTPUT_UNITS = {
+    "rod_position": "m", "rod_force": "N", "shaft_angle": "rad", "shaft_speed": "rad/s",
+    "shaft_acceleration": "rad/s2",
+}
+for _j in range(1, 5):
+    _OUTPUT_UNITS[f"joint{_j}.penetration"] = "m"
+    _OUTPUT_UNITS[f"joint{_j}.contact_force"] = "N"
+    _OUTPUT_UNITS[f"joint{_j}.eccentricity"] = "m"
+
+UNITS = {"nut_velocity": "m/s", "load_torque": "N.m", **_OUTPUT_UNITS}
+UNITS.update({p.name: p.unit for p in TABLE if isinstance(p.value, float)})
+
+# the drive damper and the load act on the accelerations in the same instant
+FEEDTHROUGH = {
+    "rod_force": ["nut_velocity"],
+    "shaft_acceleration": ["nut_velocity", "load_torque"],
+}
+
+_OUTPUT_DESCRIPTIONS = {
+    "rod_position": "actuating-rod displacement along the EMA axis, 0 at the reference position",
+    "rod_force": "axial force of the linkage on the EMA (drive spring-damper), positive in compression",
+    "shaft_angle": "shaft angle relative to the reference position",
+    "shaft_speed": "shaft angular velocity",
+    "shaft_acceleration": "shaft angular acceleration",
+}
+
+
+class Linkage(Fmi2Slave):
+    description = "Planar flap linkage with four revolute clearance joints and a flexible auxiliary rod ([A24])"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._par = {p.name: p.value for p in TABLE}
+        self._u = {"nut_velocity": 0.0, "load_torque": 0.0}
+        self._model = None  # built from _par on first use, rebuilt after a parameter changes
+        # pythonfmu 0.7.0 drops one reference too many to log_queue when a slave
+        # raises; the list is then freed under the slave and the host's garbage
+        # collector crashes.  Spare references keep it alive.
+        self._log_queue_pins = [self.log_queue] * 16
+        for p in TABLE:
+            kind = {bool: Boolean, int: Integer, float: Real, str: String}[type(p.value)]
+            var = kind(
+                p.name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                description=f"{p.description} [{p.tag}]",
+                getter=self._par_getter(p.name), setter=self._par_setter(p.name),
+            )
+            self.register_variable(var, nested=False)
+        for name, desc in (("nut_velocity", "EMA nut velocity driving the actuating rod"),
+                           ("load_torque", "external torque on the shaft, positive along shaft_angle")):
+            self.register_variable(
+                Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                     description=desc, getter=self._in_getter(name), setter=self._in_setter(name)),
+                nested=False,
+            )
+        for name in OUTPUT_NAMES:
+            desc = _OUTPUT_DESCRIPTIONS.get(name, name.replace(".", " ").replace("_", " "))
+            self.register_variable(
+                Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                     description=desc, getter=self._out_getter(name)),
+                nested=False,
+            )
+
+    # --- variable access ---------------------------------------------------------
+    def _par_getter(self, name):
+        return lambda: self._par[name]
+
+    def _par_setter(self, name):
+        def setter(value):
+            self._par[name] = value
+            self._model = None
+        return setter
+
+    def _in_getter(self, name):
+        return lambda: self._u[name]
+
+    def _in_setter(self, name):
+        def setter(value):
+            self._u[name] = float(value)
+        return setter
+
+    def _out_getter(self, name):
+        return lambda: self._ensure_model().outputs(self._u["nut_velocity"], self._u["load_torque"])[name]
+
+    def _ensure_model(self):
+        if self._model is None:
+            self._model = LinkageModel(dict(self._par))
+        return self._model
+
+    # --- FMI ---------------------------------------------------------------------
+    def exit_initialization_mode(self):
+        self._ensure_model()
+
+    def do_step(self, current_time, step_size):
+        model = self._ensure_model()
+        return model.step(step_size, self._u["nut_velocity"], self._u["load_torque"],
+                          t_start=current_time)
+
+    def _get_fmu_state(self):
+        model = self._ensure_model()
+        return {"par": dict(self._par), "u": dict(self._u), "model": model.get_state()}
+
+    def _set_fmu_state(self, state):
+        if state["par"] != self._par:
+            self._par = dict(state["par"])
+            self._model = None
+        self._u = dict(state["u"])
+        self._ensure_model().set_state(state["model"])
+
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        return pickle.dumps(state, protocol=4)
+
+    @staticmethod
+    def _fmu_state_from_bytes(state):
+        return pickle.loads(state)

@@ -1,0 +1,231 @@
+"""The linkage as a stepping model (what the FMU adapter delegates to) and as f(t, x, u).
+
+    m = LinkageModel({"joint1.clearance": 1e-4, "aux_rod.flexible": True})
+    m.step(h, nut_velocity, load_torque)   # constant (zero-order hold) inputs over h
+    m.outputs(nut_velocity, load_torque)   # dict of the FMU outputs
+    s = m.get_state(); m.set_state(s)      # complete state, bit-exact replay
+
+`derivatives(t, x, u)` is the pure right-hand side for a monolithic reference: x is
+the continuous state, u = (nut_velocity, load_torque); the contact latches are
+discrete states handled by the stepper (`integrator.advance`).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+
+from . import dynamics as D
+from .beam_modes import reduce_beam
+from .contact_force import effective_modulus
+from .geometry import lever_angle_from_rod, make_geometry, shaft_angle_from_lever
+from .integrator import STATS_SIZE, advance
+from .parameters import CONTACT_MODELS, resolve
+
+OUTPUT_NAMES = (
+    "rod_position", "rod_force", "shaft_angle", "shaft_speed", "shaft_acceleration",
+    *[f"joint{j}.{q}" for j in range(1, 5) for q in ("penetration", "contact_force", "eccentricity")],
+)
+
+
+class LinkageModel:
+    def __init__(self, params: dict | None = None):
+        self.p = resolve(params)
+        self._build()
+        self.reset()
+
+    # --- setup -------------------------------------------------------------
+    def _build(self):
+        p = self.p
+        g = make_geometry(p)
+        self.geom = g
+        flexible = bool(p["aux_rod.flexible"])
+        k = int(p["aux_rod.modes"]) if flexible else 0
+        for j in range(1, 5):
+            if p[f"joint{j}.clearance"] < 0 or p[f"joint{j}.clearance"] >= p["contact.bearing_radius"]:
+                raise ValueError(f"joint{j}.clearance must be in [0, contact.bearing_radius)")
+        G = np.zeros(D.G_SIZE)
+        G[D.G_A], G[D.G_B], G[D.G_GAMMA], G[D.G_C] = g.a, g.b, g.gamma, g.c
+        G[D.G_L], G[D.G_D0], G[D.G_ACT] = g.rod_len, g.d0, g.act_len
+        G[D.G_P1X], G[D.G_P1Y] = g.p1
+        G[D.G_O4X], G[D.G_O4Y] = g.o4
+        G[D.G_MROD], G[D.G_IROD], G[D.G_IH] = p["rod.mass"], p["rod.inertia"], p["ema.housing_inertia"]
+        G[D.G_M3], G[D.G_I3] = p["aux_lever.mass"], p["aux_lever.inertia"]
+        G[D.G_ISH] = p["lever.inertia"] + p["shaft.inertia"] + p["disk.inertia"]
+        G[D.G_KD], G[D.G_CD] = p["drive.stiffness"], p["drive.damping"]
+        G[D.G_TC], G[D.G_KH], G[D.G_TH0] = p["load.constant_torque"], p["load.hinge_stiffness"], g.theta0
+        for j in range(4):
+            G[D.G_CL1 + j] = p[f"joint{j + 1}.clearance"]
+        G[D.G_RB], G[D.G_LB] = p["contact.bearing_radius"], p["contact.bearing_length"]
+        G[D.G_ESTAR] = effective_modulus(
+            p["contact.bearing_modulus"], p["contact.bearing_poisson"],
+            p["contact.journal_modulus"], p["contact.journal_poisson"])
+        G[D.G_CR], G[D.G_NEXP] = p["contact.restitution"], p["contact.exponent"]
+        G[D.G_FLOOR] = p["contact.onset_velocity_floor"]
+        G[D.G_CF], G[D.G_V0], G[D.G_V1] = p["contact.friction_coefficient"], p["contact.v0"], p["contact.v1"]
+        G[D.G_MODEL] = CONTACT_MODELS[p["contact.model"]]
+        G[D.G_BAUM] = p["solver.baumgarte"]
+        G[D.G_ONSET] = p["solver.onset_tolerance"]
+        m_rod, eye = p["aux_rod.mass"], p["aux_rod.eye_mass"]
+        beam = reduce_beam(g.rod_len, m_rod, p["aux_rod.modulus"], p["aux_rod.diameter"],
+                           p["aux_rod.elements"], max(k, 1))
+        self.beam = beam
+        # rigid-motion mass of the two end points: the beam's (isotropic) m_bb plus the eyes
+        G[D.G_MAA] = beam.m_bb[1, 1] + eye
+        G[D.G_MAB] = beam.m_bb[1, 3]
+        G[D.G_MBB] = beam.m_bb[3, 3] + eye
+        G[D.G_FLEX] = 1.0 if flexible else 0.0
+        zeta = p["aux_rod.modal_damping"]
+        G[D.G_ZETA] = zeta
+        G[D.G_KAX] = beam.k_axial
+        # damping of the stretch: zeta of the two-end-mass axial mode
+        m_rel = (G[D.G_MAA] * G[D.G_MBB] - G[D.G_MAB] ** 2) / (G[D.G_MAA] + G[D.G_MBB] + 2 * G[D.G_MAB])
+        G[D.G_CAX] = 2 * zeta * math.sqrt(beam.k_axial * m_rel)
+        self.G = G
+        self.k = k
+        self.cb = np.ascontiguousarray(beam.c_b[:, :k])
+        self.om = np.ascontiguousarray(beam.omega[:k])
+        self.sl = np.ascontiguousarray(beam.slope[:, :k])
+        n = 10 + k
+        self.n = n
+        atol = np.empty(2 * n + 1)
+        atol[:n] = p["solver.atol_position"]
+        atol[n:2 * n] = p["solver.atol_velocity"]
+        atol[2 * n] = p["solver.atol_position"]
+        self.atol = atol
+        self.rtol = float(p["solver.rtol"])
+        self.hmax = float(p["solver.max_step"])
+
+    def ideal_configuration(self, s: float) -> np.ndarray:
+        """Coordinates q of the ideal mechanism (journals centred) at rod displacement s."""
+        g = self.geom
+        phi = lever_angle_from_rod(g, s)
+        th = shaft_angle_from_lever(g, phi)
+        j1 = (g.a * math.cos(phi - g.gamma), g.a * math.sin(phi - g.gamma))
+        psi = math.atan2(j1[1] - g.p1[1], j1[0] - g.p1[0])
+        ext = math.hypot(j1[0] - g.p1[0], j1[1] - g.p1[1])
+        q = np.zeros(self.n)
+        q[D.PSI], q[D.S] = psi, ext - g.d0
+        q[D.PHI] = phi
+        q[D.XA], q[D.YA] = g.b * math.cos(phi), g.b * math.sin(phi)
+        q[D.XB], q[D.YB] = g.o4[0] + g.c * math.cos(th), g.o4[1] + g.c * math.sin(th)
+        q[9 + self.k] = th
+        return q
+
+    def reset(self):
+        n = self.n
+        y = np.zeros(2 * n + 1)
+        y[:n] = self.ideal_configuration(0.0)
+        v0 = float(self.p["initial.rod_velocity"])
+        if v0 != 0.0:
+            eps = 1e-7
+            y[n:2 * n] = (self.ideal_configuration(eps) - self.ideal_configuration(-eps)) / (2 * eps) * v0
+        self.t = 0.0
+        self.y = y
+        self.h = min(1e-6, self.hmax)
+        self.flags = np.zeros(4, dtype=np.int64)
+        self.vd0 = np.full(4, self.p["contact.onset_velocity_floor"])
+        self.stats = np.zeros(STATS_SIZE, dtype=np.int64)
+        self.aux = np.zeros(D.AUX_SIZE)
+        self._out_u = None
+
+    # --- stepping ----------------------------------------------------------
+    def step(self, h: float, nut_velocity: float, load_torque: float, t_start: float | None = None) -> bool:
+        """Advance from t_start (default: the model time) by h with inputs held.
+
+        Returns False on a numerical failure (the state is then unchanged)."""
+        t0 = self.t if t_start is None else float(t_start)
+        t_end = t0 + h
+        y = self.y.copy()
+        flags = self.flags.copy()
+        vd0 = self.vd0.copy()
+        aux = self.aux.copy()
+        t, hn, ok = advance(t0, t_end, y, self.h, flags, vd0, float(nut_velocity), float(load_torque),
+                            self.G, self.cb, self.om, self.sl, self.atol, self.rtol, self.hmax, self.stats, aux)
+        if not ok or not np.all(np.isfinite(y)):
+            return False
+        self.t, self.y, self.h, self.flags, self.vd0, self.aux = t_end, y, hn, flags, vd0, aux
+        self._out_u = None
+        return True
+
+    def derivatives(self, t, x, u, flags=None, vd0=None):
+        """Pure right-hand side dx/dt = f(t, x, u); also returns the aux vector."""
+        aux = np.zeros(D.AUX_SIZE)
+        dx = D.evaluate(np.asarray(x, dtype=float), float(u[0]), float(u[1]), self.G, self.cb, self.om, self.sl,
+                        self.flags if flags is None else flags, self.vd0 if vd0 is None else vd0, aux)
+        return dx, aux
+
+    def outputs(self, nut_velocity: float, load_torque: float) -> dict:
+        key = (nut_velocity, load_torque)
+        if self._out_u == key:
+            return self._out
+        _, aux = self.derivatives(self.t, self.y, key)
+        n = self.n
+        out = {
+            "rod_position": float(self.y[D.S]),
+            "rod_force": float(aux[D.AUX_FDRIVE]),
+            "shaft_angle": float(self.y[9 + self.k] - self.geom.theta0),
+            "shaft_speed": float(self.y[n + 9 + self.k]),
+            "shaft_acceleration": float(aux[D.AUX_THDD]),
+        }
+        for j in range(4):
+            b = j * D.AUX_PER_JOINT
+            out[f"joint{j + 1}.penetration"] = float(max(aux[b], 0.0))
+            out[f"joint{j + 1}.contact_force"] = float(aux[b + 2])
+            out[f"joint{j + 1}.eccentricity"] = float(aux[b + 1])
+        self._out_u, self._out, self.last_aux = key, out, aux
+        return out
+
+    def energy(self) -> float:
+        """Kinetic + elastic energy (drive spring, hinge spring, flexible rod; contact excluded) [J]."""
+        n, k, G = self.n, self.k, self.G
+        q, v = self.y[:n], self.y[n:2 * n]
+        M = self.mass_matrix()
+        e = 0.5 * v @ M @ v
+        e += 0.5 * G[D.G_KD] * (self.y[2 * n] - q[D.S]) ** 2
+        e += 0.5 * G[D.G_KH] * (q[9 + k] - G[D.G_TH0]) ** 2
+        if k:
+            e += 0.5 * np.sum(self.om**2 * q[9:9 + k] ** 2)
+            ell = math.hypot(q[D.XB] - q[D.XA], q[D.YB] - q[D.YA])
+            e += 0.5 * G[D.G_KAX] * (ell - G[D.G_L]) ** 2
+        return float(e)
+
+    def mass_matrix(self) -> np.ndarray:
+        n, k, G = self.n, self.k, self.G
+        q = self.y[:n]
+        M = np.zeros((n, n))
+        dc = G[D.G_D0] + q[D.S] - 0.5 * G[D.G_ACT]
+        M[0, 0] = G[D.G_IH] + G[D.G_IROD] + G[D.G_MROD] * dc * dc
+        M[1, 1] = G[D.G_MROD]
+        M[2, 2] = M[3, 3] = G[D.G_M3]
+        M[4, 4] = G[D.G_I3]
+        M[5, 5] = M[6, 6] = G[D.G_MAA]
+        M[7, 7] = M[8, 8] = G[D.G_MBB]
+        M[5, 7] = M[7, 5] = M[6, 8] = M[8, 6] = G[D.G_MAB]
+        if k:
+            d = np.array([q[D.XB] - q[D.XA], q[D.YB] - q[D.YA]])
+            t = d / np.linalg.norm(d)
+            nn = np.array([-t[1], t[0]])
+            for i in range(k):
+                cA = self.cb[0, i] * t + self.cb[1, i] * nn
+                cB = self.cb[2, i] * t + self.cb[3, i] * nn
+                M[5:7, 9 + i] = M[9 + i, 5:7] = cA
+                M[7:9, 9 + i] = M[9 + i, 7:9] = cB
+                M[9 + i, 9 + i] = 1.0
+        M[9 + k, 9 + k] = G[D.G_ISH]
+        return M
+
+    # --- state ---------------------------------------------------------------
+    def get_state(self) -> dict:
+        return {
+            "t": self.t, "y": self.y.copy(), "h": self.h, "flags": self.flags.copy(),
+            "vd0": self.vd0.copy(), "stats": self.stats.copy(), "aux": self.aux.copy(),
+        }
+
+    def set_state(self, state: dict):
+        s = copy.deepcopy(state)
+        self.t, self.y, self.h = s["t"], s["y"], s["h"]
+        self.flags, self.vd0, self.stats, self.aux = s["flags"], s["vd0"], s["stats"], s["aux"]
+        self._out_u = None
