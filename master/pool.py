@@ -1,0 +1,70 @@
+"""Run independent jobs (whole co-simulations) in local worker processes.
+
+pythonfmu FMUs hold the GIL, so parallel runs need processes.  Workers are
+forked: they start at once, inherit the imports, and end with os._exit (no
+interpreter teardown, which pythonfmu FMUs can crash).  The calling process
+must not have loaded FMUs before it forks.
+
+A job that raises gives its exception back as the result; a worker that dies
+(a crash inside an FMU) fails only the job it was running: the pool is
+restarted for the jobs that had not finished.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Callable, Iterable, Iterator
+
+
+class JobFailed(Exception):
+    """What a job returned instead of a result: its error, as one line."""
+
+
+def _run(fn, arg):
+    try:
+        return fn(arg)
+    except Exception as e:  # the job's own failure becomes its result, the pool goes on
+        return JobFailed(f"{type(e).__name__}: {e}")
+
+
+def default_workers() -> int:
+    return os.cpu_count() or 1
+
+
+def run_jobs(fn: Callable, args: Iterable, workers: int | None = None) -> Iterator[tuple[int, object]]:
+    """Yield (index, result) as jobs finish; a failed job's result is a JobFailed.
+
+    `fn` must be a module-level function (it is pickled by reference).
+    With workers == 1 the jobs run in this process, one after the other.
+    """
+    args = list(args)
+    workers = max(1, min(workers or default_workers(), len(args) or 1))
+    if workers == 1:
+        for i, a in enumerate(args):
+            yield i, _run(fn, a)
+        return
+    todo = dict(enumerate(args))
+    ctx = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
+        futures = {ex.submit(_run, fn, a): i for i, a in todo.items()}
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                try:
+                    result = fut.result()
+                except BrokenProcessPool:
+                    continue  # a worker died: its job and the unfinished ones are redone below
+                todo.pop(futures[fut])
+                yield futures[fut], result
+    # which job killed its worker is unknown: redo each unfinished job in a process of its own
+    for i, a in list(todo.items()):
+        with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as ex:
+            try:
+                result = ex.submit(_run, fn, a).result()
+            except BrokenProcessPool:
+                result = JobFailed("the worker process died (a crash inside an FMU?)")
+        yield i, result
