@@ -175,6 +175,11 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("flapcosim: interrupted", file=sys.stderr)
         return 130
+    except Exception as e:  # a bug of ours: still one line, the traceback on request
+        if debug:
+            raise
+        print(f"flapcosim: internal error: {type(e).__name__}: {e} (--debug shows the traceback)", file=sys.stderr)
+        return 1
 
 
 def entry() -> None:

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+from pythonfmu.enums import Fmi2Status
 
 from flap_demo_mass.oscillator import HeldInputStep, mass_matrices
 
@@ -42,6 +43,7 @@ class OscillatorMass(Fmi2Slave):
 
     def do_step(self, current_time, step_size):
         if 0.0 <= self.fail_at <= current_time:
+            self.log(f"failing on purpose at t={current_time:g} (fail_at)", Fmi2Status.error)
             raise RuntimeError(f"injected failure at t={current_time}")
         self.x, self.v = self._step(np.array([self.x, self.v]), self.force, step_size)
         return True
