@@ -76,39 +76,29 @@ def controller_sample(x, d, k, cmd, rod_pos, p, mode):
 
 
 @njit(cache=True)
-def _rk4_avg(x, h, ud, uq, rod_force, p, k1, k2, k3, k4, xt):
-    derivatives(x, ud, uq, rod_force, p, k1)
-    for i in range(NX):
-        xt[i] = x[i] + 0.5 * h * k1[i]
-    derivatives(xt, ud, uq, rod_force, p, k2)
-    for i in range(NX):
-        xt[i] = x[i] + 0.5 * h * k2[i]
-    derivatives(xt, ud, uq, rod_force, p, k3)
-    for i in range(NX):
-        xt[i] = x[i] + h * k3[i]
-    derivatives(xt, ud, uq, rod_force, p, k4)
-    for i in range(NX):
-        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-
-
-@njit(cache=True)
-def _deriv_ab(x, ua, ub, rod_force, p, dx):
-    ud, uq = park(ua, ub, p[P_PN] * x[THETA])
+def _deriv(x, mode, u1, u2, rod_force, p, dx):
+    """Derivatives with the inverter's voltages: (u_d, u_q) held (mode 0), or the
+    stator-frame (u_alpha, u_beta) of a switching interval turned into dq at the
+    current rotor angle (mode 1)."""
+    if mode == 1:
+        ud, uq = park(u1, u2, p[P_PN] * x[THETA])
+    else:
+        ud, uq = u1, u2
     derivatives(x, ud, uq, rod_force, p, dx)
 
 
 @njit(cache=True)
-def _rk4_ab(x, h, ua, ub, rod_force, p, k1, k2, k3, k4, xt):
-    _deriv_ab(x, ua, ub, rod_force, p, k1)
+def _rk4(x, h, mode, u1, u2, rod_force, p, k1, k2, k3, k4, xt):
+    _deriv(x, mode, u1, u2, rod_force, p, k1)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k1[i]
-    _deriv_ab(xt, ua, ub, rod_force, p, k2)
+    _deriv(xt, mode, u1, u2, rod_force, p, k2)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k2[i]
-    _deriv_ab(xt, ua, ub, rod_force, p, k3)
+    _deriv(xt, mode, u1, u2, rod_force, p, k3)
     for i in range(NX):
         xt[i] = x[i] + h * k3[i]
-    _deriv_ab(xt, ua, ub, rod_force, p, k4)
+    _deriv(xt, mode, u1, u2, rod_force, p, k4)
     for i in range(NX):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -167,9 +157,9 @@ def advance(x, d, k, t, t_end, cmd, rod_pos, rod_force, p, mode, y):
                     sb = leg_average(ta, tb, d[D_DB], period)
                     sc = leg_average(ta, tb, d[D_DC], period)
                     ua, ub = legs_to_alpha_beta(sa, sb, sc, p[P_VDC])
-                    _rk4_ab(x, h, ua, ub, rod_force, p, k1, k2, k3, k4, xt)
+                    _rk4(x, h, 1, ua, ub, rod_force, p, k1, k2, k3, k4, xt)
                 else:
-                    _rk4_avg(x, h, d[D_UD], d[D_UQ], rod_force, p, k1, k2, k3, k4, xt)
+                    _rk4(x, h, 0, d[D_UD], d[D_UQ], rod_force, p, k1, k2, k3, k4, xt)
         t = t_stop
         if t_stop >= t_end:
             break
