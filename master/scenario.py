@@ -27,7 +27,7 @@ CONNECTION_KEYS = {"from", "to"}
 OUTPUT_KEYS = {"variables"}
 ALGORITHMS = ("gauss-seidel", "jacobi")
 # top-level tables other commands add to a scenario (sweep files); `load` ignores them
-EXTENSION_KEYS: set[str] = set()
+EXTENSION_KEYS: set[str] = {"sweep"}
 
 
 def key_path(*parts) -> str:
@@ -343,7 +343,12 @@ def check(data: dict, file: Path) -> Scenario:
 def load(path, overrides: list[tuple[str, object]] = (), stop_time=None, step=None) -> Scenario:
     """Read, merge, override and check a scenario file."""
     path = Path(path)
-    data = load_raw(path)
+    if path.suffix == ".ssp":  # an SSP package: read into the same scenario data
+        from .ssp import read_ssp
+
+        data = read_ssp(path)
+    else:
+        data = load_raw(path)
     for key, value in overrides:
         apply_override(data, key, value)
     if stop_time is not None:

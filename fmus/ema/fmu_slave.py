@@ -5,6 +5,7 @@ flap_ema.parameters is an FMI parameter with its unit; `inverter.model` (Integer
 average-value (0) or switching (1) inverter.
 """
 
+import math
 import pickle
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
@@ -95,11 +96,18 @@ class EMA(Fmi2Slave):
     def setup_experiment(self, start_time, stop_time, tolerance):
         self.t0 = float(start_time)
 
+    def _initialize(self):
+        # the range checks of flap_ema.parameters let a NaN through (every comparison is false)
+        bad = [n for n, v in self.model.parameters.items() if not math.isfinite(v)]
+        if bad:
+            raise ValueError(f"parameter(s) not finite: {', '.join(bad)}")
+        self.model.initialize(self.t0)
+
     def enter_initialization_mode(self):
-        self.model.initialize(self.t0)  # compiles the kernel (cached) on first use
+        self._initialize()  # compiles the kernel (cached) on first use
 
     def exit_initialization_mode(self):
-        self.model.initialize(self.t0)  # parameters may have been set during initialization
+        self._initialize()  # parameters may have been set during initialization
 
     def do_step(self, current_time, step_size):
         i = self.inputs

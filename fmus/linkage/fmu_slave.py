@@ -1,5 +1,6 @@
 """Linkage: pythonfmu adapter of the planar flap linkage (flap_linkage package inside the FMU)."""
 
+import math
 import pickle
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
@@ -92,6 +93,10 @@ class Linkage(Fmi2Slave):
 
     def _ensure_model(self):
         if self._model is None:
+            # the range checks of flap_linkage let a NaN through (every comparison is false)
+            bad = [n for n, v in self._par.items() if isinstance(v, float) and not math.isfinite(v)]
+            if bad:
+                raise ValueError(f"parameter(s) not finite: {', '.join(bad)}")
             self._model = LinkageModel(dict(self._par))
         return self._model
 

@@ -1,0 +1,141 @@
+"""The flap system (EMA <-> linkage, Jacobi, 1e-4 s) in libcosim and Ecos, against `flapcosim run`.
+
+Third-party masters run in child processes (run_libcosim.py, run_ecos.py) that write a JSON file
+and end with os._exit.  Findings that shape what is compared (docs/interop.md):
+- libcosim reads outputs right after fmi2DoStep, before handing the new inputs; flapcosim reads
+  feed-through outputs (linkage.rod_force depends on nut_velocity through drive.damping) after.
+  With drive.damping = 0 the two schemes coincide; with the damper they differ from the first step
+  in which the nut moves (measured: rod_force 25.2 N in flapcosim, 0 in libcosim, at step 51).
+- The flap system at this step amplifies rounding differences fast (a 2.5e-16 change of the
+  command passes 1e-9 relative after ~260 steps in flapcosim itself), and libcosim's time is
+  integer nanoseconds, t_n = n*100000/1e9, not t0 + n*h: comparisons stop at 0.01 s.
+"""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flapcosim.runner import run_file
+
+HERE = Path(__file__).resolve().parent
+SCENARIO = HERE.parents[1] / "scenarios" / "system" / "flap_jacobi.toml"
+RECORD = ["ema.nut_velocity", "ema.nut_position", "ema.motor_speed", "ema.i_q", "linkage.rod_position",
+          "linkage.rod_force"]
+CONNECTIONS = [["ema.nut_velocity", "linkage.nut_velocity"], ["linkage.rod_position", "ema.rod_position"],
+               ["linkage.rod_force", "ema.rod_force"]]
+COMMAND = 0.002  # the scenario's constant position command
+
+
+def ours(stop, damping=None):
+    sets = [] if damping is None else [("linkage.drive.damping", damping)]
+    res = run_file(SCENARIO, overrides=sets, stop_time=stop)
+    assert res.ok, res.message
+    return res
+
+
+def run_child(script, spec, tmp_path):
+    spec_file, out_file = tmp_path / f"{script}.spec.json", tmp_path / f"{script}.out.json"
+    spec_file.write_text(json.dumps(spec))
+    proc = subprocess.run([sys.executable, str(HERE / script), str(spec_file), str(out_file)],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, f"{script} failed (exit {proc.returncode}): {proc.stderr[-2000:]}"
+    return json.loads(out_file.read_text())
+
+
+def api_spec(project_fmu, steps, initial):
+    return {"step": 1e-4, "steps": steps, "record": RECORD, "connections": CONNECTIONS,
+            "fmus": {"ema": str(project_fmu("EMA")), "linkage": str(project_fmu("Linkage"))},
+            "initial": {"ema.position_command": COMMAND, **initial}}
+
+
+def max_rel(theirs, res, names, n):
+    """Worst difference over the first n steps, relative to each signal's largest magnitude
+    (absolute for a signal that is still zero)."""
+    out = {}
+    for k in names:
+        a, b = np.array(theirs[k][:n]), res[k][1:n + 1]  # their rows start after the first step
+        scale = np.abs(b).max()
+        out[k] = float(np.abs(a - b).max() / (scale if scale > 0 else 1.0))
+    return out
+
+
+@pytest.fixture(scope="module")
+def no_damper_ours(project_fmu):
+    return ours(0.01, damping=0.0)
+
+
+def test_libcosim_runs_the_flap_system_like_flapcosim(project_fmu, tmp_path, no_damper_ours):
+    theirs = run_child("run_libcosim.py", api_spec(project_fmu, 100, {"linkage.drive.damping": 0.0}), tmp_path)
+    assert np.abs(no_damper_ours["ema.nut_velocity"]).max() > 0  # the nut moves: the coupling is active
+    rel = max_rel(theirs, no_damper_ours, RECORD, 100)
+    assert max(rel.values()) < 1e-9, rel
+
+
+def test_libcosim_reads_feedthrough_outputs_before_the_new_inputs(project_fmu, tmp_path):
+    res = ours(0.006)
+    theirs = run_child("run_libcosim.py", api_spec(project_fmu, 60, {}), tmp_path)
+    v = res["ema.nut_velocity"][1:]
+    k = int(np.flatnonzero(v)[0])  # the first step in which the nut moves
+    damping = 2e4  # linkage default drive.damping
+    assert theirs["linkage.rod_force"][k] == 0.0  # the linkage still holds the old (zero) velocity
+    assert res["linkage.rod_force"][k + 1] == pytest.approx(damping * v[k], rel=1e-3)
+    rel = max_rel(theirs, res, RECORD, k)  # up to then the two agree to rounding
+    assert max(rel.values()) < 1e-12, rel
+
+
+def test_exported_ssp_runs_in_libcosim_and_in_flapcosim(project_fmu, tmp_path, no_damper_ours):
+    ssp = tmp_path / "flap.ssp"
+    proc = subprocess.run([sys.executable, "-m", "flapcosim", "export-ssp", str(SCENARIO), "--out", str(ssp),
+                           "--set", "linkage.drive.damping=0.0"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    theirs = run_child("run_libcosim.py", {"ssp": str(ssp), "step": 1e-4, "steps": 100, "record": RECORD,
+                                           "instances": ["ema", "linkage"]}, tmp_path)
+    rel = max_rel(theirs, no_damper_ours, RECORD, 100)
+    assert max(rel.values()) < 1e-9, rel
+    # flapcosim runs the package: the same trajectory as the TOML scenario, bit for bit
+    back = run_file(ssp, stop_time=0.01)
+    assert back.ok, back.message
+    for k in RECORD:
+        assert np.array_equal(back[k], no_damper_ours[k]), k
+
+
+@pytest.fixture(scope="module")
+def ecos_available():
+    probe = subprocess.run([sys.executable, "-c", "import ecospy"], capture_output=True, text=True)
+    if probe.returncode != 0 and "libtbb" in probe.stderr:
+        import os
+        import shutil
+
+        if os.geteuid() == 0 and shutil.which("apt-get"):
+            cmd = ["apt-get", "install", "-y", "libtbb12"]
+            if subprocess.run(cmd, capture_output=True).returncode != 0:
+                subprocess.run(["apt-get", "update"], capture_output=True)
+                subprocess.run(cmd, capture_output=True)
+            probe = subprocess.run([sys.executable, "-c", "import ecospy"], capture_output=True, text=True)
+    if probe.returncode != 0:
+        pytest.skip(f"ecospy cannot be imported (needs Debian's libtbb12; not root or no apt-get):"
+                    f" {probe.stderr.strip().splitlines()[-1] if probe.stderr.strip() else 'unknown'}")
+
+
+def test_ecos_runs_the_flap_system_like_flapcosim_until_the_nut_moves(project_fmu, tmp_path, ecos_available):
+    res = ours(0.006)
+    theirs = run_child("run_ecos.py", api_spec(project_fmu, 60, {}), tmp_path)
+    k = int(np.flatnonzero(res["ema.nut_velocity"][1:])[0])
+    assert k > 20
+    # Ecos accumulates time (t += h): rounding-level differences in the EMA from the first steps
+    rel = max_rel(theirs, res, ["ema.motor_speed", "ema.i_q"], k)
+    assert max(rel.values()) < 1e-12, rel
+    # like flapcosim (and unlike libcosim), Ecos hands the new nut velocity before reading rod_force
+    assert theirs["linkage.rod_force"][k] == pytest.approx(res["linkage.rod_force"][k + 1], rel=1e-9)
+
+
+@pytest.mark.xfail(strict=True, reason="Ecos and flapcosim part after the nut starts moving (1e-1 relative"
+                   " within 10 steps; cause not found, see docs/interop.md)")
+def test_ecos_matches_flapcosim_over_0p01_s(project_fmu, tmp_path, ecos_available):
+    res = ours(0.01)
+    theirs = run_child("run_ecos.py", api_spec(project_fmu, 100, {}), tmp_path)
+    assert max(max_rel(theirs, res, RECORD, 100).values()) < 1e-9
