@@ -2,9 +2,9 @@
 
 Third-party masters run in child processes (run_libcosim.py, run_ecos.py) that write a JSON file
 and end with os._exit.  Findings that shape what is compared (docs/interop.md):
-- libcosim reads outputs right after fmi2DoStep, before handing the new inputs; flapcosim reads
+- libcosim and Ecos read every output before handing the new inputs; flapcosim reads
   feed-through outputs (linkage.rod_force depends on nut_velocity through drive.damping) after.
-  With drive.damping = 0 the two schemes coincide; with the damper they differ from the first step
+  With drive.damping = 0 the schemes coincide; with the damper they differ from the first step
   in which the nut moves (measured: rod_force 25.2 N in flapcosim, 0 in libcosim, at step 51).
 - The flap system at this step amplifies rounding differences fast (a 2.5e-16 change of the
   command passes 1e-9 relative after ~260 steps in flapcosim itself), and libcosim's time is
@@ -121,21 +121,25 @@ def ecos_available():
                     f" {probe.stderr.strip().splitlines()[-1] if probe.stderr.strip() else 'unknown'}")
 
 
-def test_ecos_runs_the_flap_system_like_flapcosim_until_the_nut_moves(project_fmu, tmp_path, ecos_available):
+def test_ecos_runs_the_flap_system_like_flapcosim(project_fmu, tmp_path, ecos_available, no_damper_ours):
+    theirs = run_child("run_ecos.py", api_spec(project_fmu, 100, {"linkage.drive.damping": 0.0}), tmp_path)
+    assert np.abs(no_damper_ours["ema.nut_velocity"]).max() > 0  # the nut moves: the coupling is active
+    rel = max_rel(theirs, no_damper_ours, RECORD, 100)
+    assert max(rel.values()) < 1e-9, rel
+
+
+def test_ecos_also_reads_feedthrough_outputs_before_the_new_inputs(project_fmu, tmp_path, ecos_available,
+                                                                   no_damper_ours):
+    """Ecos, like libcosim, reads every output and then sets every input: during the step after the
+    nut starts moving, the EMA still sees the rod force of the old (zero) nut velocity, so its nut
+    velocity is the one of the run without the damper; flapcosim hands the new velocity first."""
     res = ours(0.006)
     theirs = run_child("run_ecos.py", api_spec(project_fmu, 60, {}), tmp_path)
-    k = int(np.flatnonzero(res["ema.nut_velocity"][1:])[0])
-    assert k > 20
-    # Ecos accumulates time (t += h): rounding-level differences in the EMA from the first steps
-    rel = max_rel(theirs, res, ["ema.motor_speed", "ema.i_q"], k)
+    k = int(np.flatnonzero(res["ema.nut_velocity"][1:])[0])  # the first step in which the nut moves
+    assert theirs["linkage.rod_force"][k] > 1.0  # the damper force of the new velocity (read after the step)
+    v_ecos, v_ours, v_no_damper = theirs["ema.nut_velocity"][k + 1], res["ema.nut_velocity"][k + 2], \
+        no_damper_ours["ema.nut_velocity"][k + 2]
+    assert v_ecos == pytest.approx(v_no_damper, rel=1e-9)
+    assert abs(v_ours - v_no_damper) > 1e-3 * abs(v_no_damper)
+    rel = max_rel(theirs, res, RECORD, k)  # up to then the two agree to rounding
     assert max(rel.values()) < 1e-12, rel
-    # like flapcosim (and unlike libcosim), Ecos hands the new nut velocity before reading rod_force
-    assert theirs["linkage.rod_force"][k] == pytest.approx(res["linkage.rod_force"][k + 1], rel=1e-9)
-
-
-@pytest.mark.xfail(strict=True, reason="Ecos and flapcosim part after the nut starts moving (1e-1 relative"
-                   " within 10 steps; cause not found, see docs/interop.md)")
-def test_ecos_matches_flapcosim_over_0p01_s(project_fmu, tmp_path, ecos_available):
-    res = ours(0.01)
-    theirs = run_child("run_ecos.py", api_spec(project_fmu, 100, {}), tmp_path)
-    assert max(max_rel(theirs, res, RECORD, 100).values()) < 1e-9
