@@ -2,8 +2,10 @@
 
 A pythonfmu FMU embeds the Python interpreter of the process that loads it.  Python hosts (fmpy,
 libcosimpy, ecospy, PyFMI) already have one.  A C host (FMU Compliance Checker, fmusim, the
-OMSimulator command line) does not link libpython, and the embedded interpreter does not know the
-virtual environment: it needs libpython preloaded and the environment's site-packages on PYTHONPATH.
+OMSimulator command line) does not link libpython: it needs libpython preloaded.  The interpreter
+it then starts derives its prefix from the host's executable, so it finds neither the standard
+library ("No module named 'math'", measured with a C host here) nor the virtual environment: it
+needs PYTHONHOME (the base installation) and the environment's site-packages on PYTHONPATH.
 """
 
 from __future__ import annotations
@@ -50,7 +52,10 @@ def lines(fmu: Path) -> list[str]:
     paths = site_packages()
     extra = os.environ.get("PYTHONPATH")
     pythonpath = os.pathsep.join(paths + ([extra] if extra else []))
+    home = sys.base_prefix if sys.base_exec_prefix == sys.base_prefix else \
+        f"{sys.base_prefix}{os.pathsep}{sys.base_exec_prefix}"
     return [f"export LD_PRELOAD={shlex.quote(str(libpython()))}",
+            f"export PYTHONHOME={shlex.quote(home)}",
             f"export PYTHONPATH={shlex.quote(pythonpath)}"]
 
 

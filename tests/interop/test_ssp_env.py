@@ -71,6 +71,7 @@ def test_bad_packages_are_input_errors_naming_the_element(package, tmp_path, edi
 
 
 def test_env_prints_preload_and_pythonpath_for_this_installation(project_fmu):
+    import sys
     import sysconfig
 
     p = cli("env", project_fmu("EMA"))
@@ -78,4 +79,5 @@ def test_env_prints_preload_and_pythonpath_for_this_installation(project_fmu):
     lines = [l for l in p.stdout.splitlines() if l.startswith("export ")]
     preload = lines[0].split("=", 1)[1]
     assert lines[0].startswith("export LD_PRELOAD=") and Path(preload).is_file() and "libpython" in preload
-    assert sysconfig.get_paths()["purelib"] in lines[1]
+    assert lines[1] == f"export PYTHONHOME={sys.base_prefix}"
+    assert sysconfig.get_paths()["purelib"] in lines[2]
