@@ -14,6 +14,11 @@ constraint p_journal - p_bearing = 0 (multiplier = force on the journal) with Ba
 drift control; a clearance joint is the contact force element of contact_force.py.  The
 housing pivot, the prismatic guide and the shaft bearings are built into the coordinates.
 
+Gravity (optional, vector g in the mechanism plane): the weights of the EMA housing (pivoting
+on BH1, CG on its axis), the actuating rod, the auxiliary lever (CG at J3) and the auxiliary rod
+(half its mass at each end, on the rigid motion; its load on the bending modes is neglected).
+The lever arm / shaft / disk CG is on the shaft axis, so gravity gives the shaft no torque.
+
 The drive is compliant: F_d = k_d (x_d - s) + c_d (v_nut - s'), the rod_force output.
 Rigid rod: distance constraint |rB - rA| = L.  Flexible rod: end positions + Craig-Bampton
 modes in the chord frame (axial stretch spring EA/L, bending modes); the velocity terms
@@ -39,7 +44,8 @@ G_KD, G_CD, G_TC, G_KH, G_TH0 = range(17, 22)
 G_CL1 = 22  # 22..25 clearances J1..J4
 G_RB, G_LB, G_ESTAR, G_CR, G_NEXP, G_FLOOR, G_CF, G_V0, G_V1, G_MODEL = range(26, 36)
 G_FLEX, G_KAX, G_CAX, G_ZETA, G_BAUM, G_MAA, G_MAB, G_MBB, G_ONSET = range(36, 45)
-G_SIZE = 45
+G_GX, G_GY, G_MH, G_DH = range(45, 49)  # gravity vector in the mechanism frame; EMA housing mass, BH1->CG
+G_SIZE = 49
 
 # --- layout of the aux output array ---
 AUX_PER_JOINT = 6  # delta, eccentricity, |F|, Fx, Fy (force on the journal), delta_dot
@@ -195,12 +201,18 @@ def evaluate(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux):
     Q[S] += mr * dc * dpsi * dpsi
     fdrive = G[G_KD] * (y[2 * n] - s) + G[G_CD] * (u_nut - ds)
     Q[S] += fdrive
+    gx, gy = G[G_GX], G[G_GY]
+    g_ax, g_tr = gx * ux + gy * uy, gx * upx + gy * upy  # along / across the EMA axis
+    Q[PSI] += (G[G_MH] * G[G_DH] + mr * dc) * g_tr
+    Q[S] += mr * g_ax
     # auxiliary lever
     x3, y3, phi = q[X3], q[Y3], q[PHI]
     dx3, dy3, dphi = v[X3], v[Y3], v[PHI]
     diag[X3] = G[G_M3]
     diag[Y3] = G[G_M3]
     diag[PHI] = G[G_I3]
+    Q[X3] += G[G_M3] * gx
+    Q[Y3] += G[G_M3] * gy
     r1x, r1y = a * math.cos(phi - gam), a * math.sin(phi - gam)
     r2x, r2y = b * math.cos(phi), b * math.sin(phi)
     p1Lx, p1Ly = x3 + r1x, y3 + r1y
@@ -218,6 +230,11 @@ def evaluate(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux):
     dbeta = (nx * dvx + ny * dvy) / ell
     wA = dbeta
     wB = dbeta
+    # rod weight on its ends: rows of the rigid-motion mass matrix times g
+    Q[XA] += (G[G_MAA] + G[G_MAB]) * gx
+    Q[YA] += (G[G_MAA] + G[G_MAB]) * gy
+    Q[XB] += (G[G_MBB] + G[G_MAB]) * gx
+    Q[YB] += (G[G_MBB] + G[G_MAB]) * gy
     nr = 4 + k
     Mr = np.zeros((nr, nr))
     Mr[0, 0] = Mr[1, 1] = G[G_MAA]

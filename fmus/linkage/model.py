@@ -68,6 +68,9 @@ class LinkageModel:
         G[D.G_MODEL] = CONTACT_MODELS[p["contact.model"]]
         G[D.G_BAUM] = p["solver.baumgarte"]
         G[D.G_ONSET] = p["solver.onset_tolerance"]
+        grav = float(p["gravity.acceleration"])
+        G[D.G_GX], G[D.G_GY] = grav * math.cos(p["gravity.angle"]), grav * math.sin(p["gravity.angle"])
+        G[D.G_MH], G[D.G_DH] = p["ema.housing_mass"], p["ema.housing_cg"]
         m_rod, eye = p["aux_rod.mass"], p["aux_rod.eye_mass"]
         beam = reduce_beam(g.rod_len, m_rod, p["aux_rod.modulus"], p["aux_rod.diameter"],
                            p["aux_rod.elements"], max(k, 1))
@@ -179,11 +182,20 @@ class LinkageModel:
         return out
 
     def energy(self) -> float:
-        """Kinetic + elastic energy (drive spring, hinge spring, flexible rod; contact excluded) [J]."""
+        """Kinetic + elastic + gravitational energy (drive spring, hinge spring, flexible rod; contact
+        excluded) [J]."""
         n, k, G = self.n, self.k, self.G
         q, v = self.y[:n], self.y[n:2 * n]
         M = self.mass_matrix()
         e = 0.5 * v @ M @ v
+        g = np.array([G[D.G_GX], G[D.G_GY]])
+        if g.any():
+            u = np.array([math.cos(q[D.PSI]), math.sin(q[D.PSI])])
+            p1 = np.array(self.geom.p1)
+            dc = G[D.G_D0] + q[D.S] - 0.5 * G[D.G_ACT]
+            e -= g @ (G[D.G_MH] * (p1 + G[D.G_DH] * u) + G[D.G_MROD] * (p1 + dc * u))
+            e -= g @ (G[D.G_M3] * q[D.X3:D.Y3 + 1])
+            e -= g @ ((G[D.G_MAA] + G[D.G_MAB]) * q[D.XA:D.YA + 1] + (G[D.G_MBB] + G[D.G_MAB]) * q[D.XB:D.YB + 1])
         e += 0.5 * G[D.G_KD] * (self.y[2 * n] - q[D.S]) ** 2
         e += 0.5 * G[D.G_KH] * (q[9 + k] - G[D.G_TH0]) ** 2
         if k:

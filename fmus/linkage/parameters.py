@@ -74,6 +74,11 @@ TABLE: tuple[Param, ...] = (
     # --- load on the shaft (sheet 6.5, A24) ---
     _P("load.constant_torque", 0.0, "N.m", "constant torque on the shaft (positive along the shaft angle)", "ASSUMED"),
     _P("load.hinge_stiffness", 0.0, "N.m/rad", "hinge-moment spring: torque -k*shaft_angle (A24: about 6.1e3 for the 500 N.m tests)", "ASSUMED (A24)"),
+    # --- gravity (in the mechanism plane; 0 = none) ---
+    _P("gravity.acceleration", 0.0, "m/s2", "gravitational acceleration in the plane of the mechanism (0: none)", "ASSUMED* (ADAMS models have gravity on by default)"),
+    _P("gravity.angle", -math.pi / 2, "rad", "direction of gravity in the mechanism frame, from +x (BH2 -> shaft axis) counter-clockwise", "ASSUMED*"),
+    _P("ema.housing_mass", 30.0, "kg", "EMA body mass pivoting on BH1 (its weight only; the axial dynamics are the EMA FMU's)", "ASSUMED* (= the EMA's anchorage.housing_mass)"),
+    _P("ema.housing_cg", 0.30, "m", "distance from the BH1 pivot to the EMA body's centre of gravity, along its axis", "ASSUMED*"),
     # --- numerics ---
     _P("solver.rtol", 1e-5, "1", "relative tolerance of the internal Dormand-Prince 5(4) integrator", "ASSUMED*"),
     _P("solver.atol_position", 1e-9, "m", "absolute tolerance on coordinates (m or rad)", "ASSUMED*"),
