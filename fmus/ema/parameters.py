@@ -49,7 +49,8 @@ PARAMETERS: tuple[Parameter, ...] = (
     Parameter("control.speed.sample_rate", 5e3, "Hz", "ASSUMED", "speed-loop sample rate (divides the current rate)"),
     Parameter("control.speed.kp", 0.40, "A.s/rad", "ASSUMED",
               "speed PI proportional gain, iq peak A per rad/s (sheet 0.32; calibrated, docs/ema-calibration.md)"),
-    Parameter("control.speed.ki", 0.20, "A/rad", "ASSUMED", "speed PI integral gain"),
+    Parameter("control.speed.ki", 0.0, "A/rad", "ASSUMED",
+              "speed PI integral gain (sheet 0.20; 0 = proportional, calibrated to [A24] Table 5, docs/calibration.md)"),
     Parameter("control.position.sample_rate", 1e3, "Hz", "ASSUMED", "position-loop sample rate (divides the current rate)"),
     Parameter("control.position.kp", 22.0, "1/s", "ASSUMED",
               "position gain: nut-side speed command per metre of error (sheet 20.7; calibrated)"),
@@ -77,9 +78,10 @@ PARAMETERS: tuple[Parameter, ...] = (
     Parameter("solver.max_substep", 25e-6, "s", "ASSUMED", "largest internal RK4 substep"),
 )
 
-# the parameter sheet's values of the gains recalibrated to [A24] Table 4 (docs/ema-calibration.md);
+# the parameter sheet's values of the gains recalibrated to [A24] Tables 4 and 5 (docs/ema-calibration.md,
+# docs/calibration.md);
 # scenarios/ema/sheet_gains.toml runs them
-SHEET_VALUES: dict[str, float] = {"control.speed.kp": 0.32, "control.position.kp": 20.7}
+SHEET_VALUES: dict[str, float] = {"control.speed.kp": 0.32, "control.speed.ki": 0.20, "control.position.kp": 20.7}
 
 PARAM_INDEX: dict[str, int] = {p.name: i for i, p in enumerate(PARAMETERS)}
 DEFAULTS: dict[str, float] = {p.name: p.value for p in PARAMETERS}

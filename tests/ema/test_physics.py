@@ -119,7 +119,8 @@ def test_transmission_ratio():
 def test_limits_are_hit_when_the_command_asks_for_more():
     p = DEFAULTS
     # +100 mm, reversed to -100 mm while running at the speed limit: the current limit on the reversal
-    m = EmaModel()
+    # (with the speed integral of the sheet, 0.2 A/rad: the paper cases run without it, docs/calibration.md)
+    m = EmaModel({"control.speed.ki": 0.2})
     m.initialize(0.0)
     rec = {k: [] for k in ("i_q", "motor_speed", "u_d", "u_q", "iq_ref")}
     for n in range(4000):

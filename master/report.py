@@ -1,0 +1,208 @@
+"""`flapcosim report`: reproduce [A24]'s results and write a report.
+
+    flapcosim report paper [--out DIR] [--workers N]      every case of scenarios/paper
+    flapcosim report paper --case table4-2hz               one case (+ its ideals), headline numbers
+    flapcosim report cosim-error [--out DIR] [--workers N] co-simulation vs monolithic reference
+
+`report paper` writes DIR/report.md, DIR/paper_tables.json (one record per simulated value of
+Tables 4-8 and sections 5.1, 5.2, 5.6), DIR/paper_claims.json (one record per qualitative
+claim), DIR/figures/*.png and DIR/runs/<case>/ (each run's timeseries.csv and run.json).
+Metric definitions: flapcosim.paper_cases; the paper's values: flapcosim.paper_data.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from .errors import InputError
+
+
+def add_arguments(p) -> None:
+    p.add_argument("which", choices=("paper", "cosim-error"), help="the report to make")
+    p.add_argument("--out", help="report folder (default results/report-paper or results/report-cosim-error)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: the CPU count)")
+    p.add_argument("--case", help="paper: run one case and its ideals and print its numbers next to the paper's")
+    p.add_argument("--cases", help="paper: a comma-separated subset of the cases (the report covers what they allow)")
+    p.add_argument("--stop-time", type=float, help="paper: override every case's stop time (quick checks only)")
+    p.add_argument("--no-figures", action="store_true", help="paper: skip the figures")
+
+
+def run(a) -> int:
+    if a.workers is not None and a.workers < 1:
+        raise InputError(f"flapcosim report: --workers must be >= 1, got {a.workers}")
+    if a.which == "cosim-error":
+        from .cosim_error import run_study
+
+        return run_study(Path(a.out or "results/report-cosim-error"), a.workers)
+    return _paper(a)
+
+
+# -- paper ----------------------------------------------------------------------------------------
+
+def _needed(cases: list[str]) -> list[str]:
+    """The cases plus the ideal baselines their cells use (claims are evaluated where their cases ran)."""
+    from .paper_data import CELLS
+
+    out = list(dict.fromkeys(cases))
+    for c in CELLS:
+        if c.case in cases and c.ideal and c.ideal not in out:
+            out.append(c.ideal)
+    return out
+
+
+def _cost(name: str) -> int:
+    """A rough rank of a case's run time (measured): a loaded clearance joint stays in stiff, heavily
+    damped contact (small internal steps), and Table 4-5 run 3 cycles of 1 Hz at the longest."""
+    loaded = name.startswith("table5") or (name.startswith("s56_load") and not name.endswith("_ideal"))
+    return 2 * loaded + name.startswith(("table4", "table5"))
+
+
+def run_cases(names: list[str], out_dir: Path | None, workers: int | None, stop_time=None,
+              progress=True) -> dict:
+    """Run the cases in worker processes; return name -> Series.  Raises InputError for unknown ones."""
+    from . import project_fmus
+    from .paper_cases import Series, case_path, run_case
+    from .pool import JobFailed, run_jobs
+
+    paths = {n: case_path(n) for n in names}
+    missing = [f"{n} ({p})" for n, p in paths.items() if not p.is_file()]
+    if missing:
+        raise InputError(*(f"flapcosim report: no such case: {m}" for m in missing))
+    for ident in ("EMA", "Linkage"):  # build once, before the workers fork (they would race)
+        project_fmus.ensure(ident)
+    jobs = [(n, str(paths[n]), None if out_dir is None else str(out_dir / "runs"), (), stop_time, None)
+            for n in names]
+    series, failed = {}, []
+    for i, r in run_jobs(run_case, jobs, workers):
+        name = names[i]
+        if isinstance(r, JobFailed):
+            failed.append(f"{name}: {r}")
+        elif not r["ok"]:
+            failed.append(f"{name}: {r['message']}")
+        else:
+            series[name] = Series.from_run(r)
+        if progress:
+            done = len(series) + len(failed)
+            print(f"  [{done}/{len(names)}] {name}: "
+                  f"{'failed' if name not in series else f'{series[name].wall_time:.1f} s'}", file=sys.stderr)
+    if failed:
+        from .errors import SimulationError
+
+        raise SimulationError("cases failed: " + "; ".join(failed))
+    return series
+
+
+def cell_records(S: dict) -> list[tuple]:
+    """(cell, record) for every paper cell whose case (and ideal) ran, in the paper's table order."""
+    from .paper_cases import MEASURES
+    from .paper_data import CELLS
+
+    out = []
+    for c in CELLS:
+        if c.case not in S or (c.ideal and c.ideal not in S):
+            continue
+        ours = MEASURES[c.measure](S[c.case], S.get(c.ideal))
+        out.append((c, {"table": c.table, "quantity": f"{c.quantity} ({c.unit})", "condition": c.condition,
+                        "paper": c.paper, "ours": round(ours, 6), "rel_diff": round((ours - c.paper) / c.paper, 6)}))
+    out.sort(key=lambda cr: TABLE_ORDER.index(cr[0].table))
+    return out
+
+
+def table_records(S: dict) -> list[dict]:
+    """The paper_tables.json records."""
+    return [r for _, r in cell_records(S)]
+
+
+TABLE_ORDER = ["Table 4", "Table 5", "Section 5.1", "Section 5.2", "Table 6", "Table 7", "Table 8", "Section 5.6"]
+
+
+def _paper(a) -> int:
+    from .paper_cases import list_cases
+
+    if a.case and a.cases:
+        raise InputError("flapcosim report: give --case or --cases, not both")
+    t0 = time.perf_counter()
+    if a.case:
+        return _one_case(a)
+    cases = [c.strip().replace("-", "_") for c in a.cases.split(",")] if a.cases else list_cases()
+    out = Path(a.out or "results/report-paper")
+    out.mkdir(parents=True, exist_ok=True)
+    names = sorted(_needed(cases), key=_cost, reverse=True)  # the slowest first: the pool ends sooner
+    print(f"flapcosim report paper: {len(names)} cases on {a.workers or 'all'} workers", file=sys.stderr)
+    S = run_cases(names, out, a.workers, a.stop_time)
+    run_wall = time.perf_counter() - t0
+    write_report(S, out, run_wall, figures=not a.no_figures)
+    print(f"report in {out}: {len(S)} cases, {time.perf_counter() - t0:.1f} s wall")
+    return 0
+
+
+def write_report(S: dict, out: Path, run_wall: float, figures: bool = True) -> None:
+    from . import paper_claims
+    from .paper_data import meets_target, target
+
+    cells = cell_records(S)
+    claims = paper_claims.evaluate(S)
+    (out / "paper_tables.json").write_text(json.dumps([r for _, r in cells], indent=1) + "\n")
+    (out / "paper_claims.json").write_text(json.dumps(claims, indent=1) + "\n")
+    if figures:
+        from .figures import make_figures
+
+        make_figures(S, out / "figures")
+    lines = ["# [A24] results reproduced by flapcosim", "",
+             f"{len(S)} cases, run in {run_wall:.1f} s wall.  Definitions: `flapcosim.paper_cases` and "
+             "docs/paper-results.md; `paper` is the paper's simulated value, `exp` its experimental value, "
+             "`target` the issue's accuracy target.", ""]
+    met = sum(meets_target(c, r["ours"]) for c, r in cells)
+    held = sum(c["holds"] for c in claims)
+    lines += [f"**{met} of {len(cells)} cells within their target; {held} of {len(claims)} claims hold.**", ""]
+    table = None
+    for c, r in cells:
+        if r["table"] != table:
+            table = r["table"]
+            lines += ["", f"## {table}", "", "| quantity | condition | paper (sim) | ours | rel. diff | exp | target | met |",
+                      "|---|---|---|---|---|---|---|---|"]
+        kind, tol = target(c)
+        tgt = {"rel": f"±{100 * tol:g} %", "factor": f"×/÷ {tol:g}", "pp": f"±{tol:.3g} pp"}[kind]
+        exp = "" if c.exp is None else f"{c.exp:g}"
+        lines.append(f"| {r['quantity']} | {r['condition']} | {r['paper']:g} | {r['ours']:.5g} | "
+                     f"{100 * r['rel_diff']:+.2f} % | {exp} | {tgt} | {'yes' if meets_target(c, r['ours']) else 'no'} |")
+    lines += ["", "## Qualitative claims", "", "| claim | holds | evidence (ours) |", "|---|---|---|"]
+    lines += [f"| {c['claim']} | {'holds' if c['holds'] else 'FAILS'} | {c['evidence']} |" for c in claims]
+    lines += ["", "## What the acceleration sampling does",
+              "", "Peak |alpha| (deg/s2) over the window: the metric (mean over 1 ms), the instantaneous output "
+              "(every output step), and means over 2 ms and 5 ms for comparison (docs/paper-results.md):", "",
+              "| case | 1 ms (metric) | instantaneous | 2 ms | 5 ms |", "|---|---|---|---|---|"]
+    lines += [f"| {n} | {s.alpha_peak():.5g} | {s.alpha_peak_inst():.5g} | {s.alpha_peak_over(2e-3):.5g} | "
+              f"{s.alpha_peak_over(5e-3):.5g} |" for n, s in sorted(S.items())]
+    lines += ["", "The co-simulation's own error against the monolithic reference: `flapcosim report cosim-error` "
+              "(docs/paper-results.md)."]
+    lines += ["", "## Wall time per case", "", "| case | wall (s) |", "|---|---|"]
+    lines += [f"| {n} | {s.wall_time:.2f} |" for n, s in sorted(S.items())]
+    if figures:
+        lines += ["", "## Figures", ""] + [f"![{p.stem}](figures/{p.name})"
+                                            for p in sorted((out / "figures").glob("*.png"))]
+    (out / "report.md").write_text("\n".join(lines) + "\n")
+
+
+def _one_case(a) -> int:
+    """Run one case (and the ideals its cells use); print its cells next to the paper's."""
+    name = a.case.replace("-", "_")
+    out = Path(a.out) if a.out else None
+    S = run_cases(_needed([name]), out, a.workers, a.stop_time, progress=False)
+    rows = [(c, r) for c, r in cell_records(S) if c.case == name]
+    s = S[name]
+    print(f"{name}: {s.t[-1]:g} s simulated in {s.wall_time:.1f} s wall")
+    if not rows:
+        print("  (no paper value for this case: it is a baseline or a qualitative study)")
+    print(f"  {'quantity':<48} {'condition':<28} {'paper sim':>10} {'ours':>10} {'diff':>8} {'paper exp':>10}")
+    for c, r in rows:
+        print(f"  {r['quantity']:<48} {r['condition']:<28} {r['paper']:>10g} {r['ours']:>10.5g} "
+              f"{100 * r['rel_diff']:>+7.2f}% {'' if c.exp is None else f'{c.exp:g}':>10}")
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        write_report(S, out, s.wall_time, figures=not a.no_figures)
+    return 0 if all(math.isfinite(r["ours"]) for _, r in rows) else 1

@@ -1,0 +1,58 @@
+"""The coupled EMA <-> linkage system end to end (scenarios/paper/system.toml), and the co-simulation
+at its default step against the monolithic reference."""
+
+import math
+
+import numpy as np
+import pytest
+
+from flapcosim import metrics
+from flapcosim.monolithic import simulate
+from flapcosim.paper_cases import case_path
+from flapcosim.runner import run_file
+
+STOP = 0.4  # s: the start-up and the first reversal of the 2 Hz command
+
+
+@pytest.fixture(scope="module")
+def cosim(project_fmu):
+    project_fmu("EMA"), project_fmu("Linkage")
+    res = run_file(case_path("s54_ema_j1"), stop_time=STOP)
+    assert res.ok, res.message
+    return res
+
+
+def test_interface_variables_close_the_loop(cosim):
+    t = cosim["time"]
+    x_nut, s_rod = cosim["ema.nut_position"], cosim["linkage.rod_position"]
+    # The rod follows the nut up to the drive spring's deflection (rod_force / 1e9 N/m < 0.3 um) and
+    # the zero-order hold of the coupling: with Gauss-Seidel the linkage holds the nut velocity of
+    # the step's end, so its drive set point leads the nut by h/2 * nut_velocity (6 um at 0.13 m/s).
+    h = t[1] - t[0]
+    lead = 0.5 * h * cosim["ema.nut_velocity"]
+    assert np.max(np.abs(s_rod - x_nut)) > 4e-6
+    assert np.max(np.abs(s_rod - x_nut - lead)) < 1e-6
+    # the EMA moves its 10 mm command and the shaft turns through the 114.4 mm/rad arm
+    assert 8e-3 < s_rod.max() < 11e-3
+    arm = s_rod[t > 0.1] / cosim["linkage.shaft_angle"][t > 0.1]
+    assert np.median(arm) == pytest.approx(0.1144, rel=0.02)
+    # the rod force reaches the EMA: the screw pushes the nut/rod mass against it (8 kg * a is small)
+    f_prsm, f_rod = cosim["ema.prsm_force"], cosim["linkage.rod_force"]
+    assert np.max(np.abs(f_rod)) > 50.0
+    assert np.corrcoef(f_prsm[t > 0.1], f_rod[t > 0.1])[0, 1] > 0.95
+
+
+def test_default_step_matches_the_monolithic_reference(cosim):
+    t_ref, ref = simulate(case_path("s54_ema_j1"), stop_time=STOP)
+    t = cosim["time"]
+    assert t.shape == t_ref.shape and np.allclose(t, t_ref)
+    th, th_ref = cosim["linkage.shaft_angle"], ref["linkage.shaft_angle"]
+    assert np.max(np.abs(th - th_ref)) < 0.005 * np.max(np.abs(th_ref))
+    _, a = metrics.interval_rate(t, cosim["linkage.shaft_speed"], 1e-3)
+    _, a_ref = metrics.interval_rate(t, ref["linkage.shaft_speed"], 1e-3)
+    assert np.max(np.abs(a)) == pytest.approx(np.max(np.abs(a_ref)), rel=0.05)
+    # and the reference is not trivially the same thing: a 5x coarser coupling moves further away
+    coarse = run_file(case_path("s54_ema_j1"), stop_time=STOP, step=5e-4)
+    idx = np.rint(coarse["time"] / 1e-4).astype(int)
+    err_coarse = np.max(np.abs(coarse["linkage.shaft_angle"] - th_ref[idx]))
+    assert err_coarse > 2 * np.max(np.abs(th - th_ref))
