@@ -1,0 +1,199 @@
+"""`flapcosim sweep`: run every point of a sweep file, on local processes or a Dask cluster.
+
+DIR/summary.csv      one row per point: id, its parameter values, each metric,
+                     status, message, wall time [s]
+DIR/points/<id>/     the point's timeseries.csv and run.json; run.json holds
+                     `sweep_point` (id, parameters, metrics, hash of the resolved
+                     scenario and the FMUs), which --resume compares
+DIR/plots/*.png      with --plot
+
+A point that fails is recorded with its error and the others go on; the exit
+code is 1 if any point failed.  The file format is in sweep_file.py and
+docs/sweeps.md.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+
+from .errors import FlapcosimError, InputError
+
+
+
+def add_arguments(p) -> None:
+    p.add_argument("file", help="a sweep file: a scenario with a [sweep] table")
+    p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the number of cores)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the points on this Dask distributed cluster")
+    p.add_argument("--out", metavar="DIR", help="results folder (default results/<name>)")
+    p.add_argument("--resume", action="store_true", help="skip points already done with the same resolved scenario")
+    p.add_argument("--plot", action="store_true", help="plot each metric against the parameters (DIR/plots)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
+
+
+# -- one point: runs in a worker process (a forked local worker, or a child of a Dask worker) ----------
+
+def compute_metrics(metric_specs, columns: list[str], data) -> tuple[dict, str]:
+    """Each metric of a recorded run; the first metric that cannot be computed gives the error message."""
+    from .sweep_file import parse_metric
+
+    values = {}
+    for name, expression in metric_specs:
+        m = parse_metric(name, expression, f"sweep.metrics.{name}")
+        try:
+            values[name] = m(columns, data)
+        except ValueError as e:  # e.g. an empty window: the point fails, the sweep goes on
+            return values, f"metric {name}: {e}"
+    return values, ""
+
+
+def run_point(job: dict) -> dict:
+    """Run one point into job["out"] and return its summary row."""
+    from .results import RunResult, write
+    from .runner import run_scenario
+    from .scenario import check
+
+    sc = check(job["data"], Path(job["file"]))
+    t0 = time.perf_counter()
+    try:
+        res = run_scenario(sc)
+    except FlapcosimError as e:  # a value the FMU rejects when it is set: this point fails, the others go on
+        res = RunResult(sc.name, ["time"], status="failed", message=str(e), wall_time=time.perf_counter() - t0)
+        res.info["scenario"] = sc.resolved
+    values, message = {}, res.message
+    if res.ok:
+        values, message = compute_metrics(job["metrics"], res.columns, res.data)
+    status = "ok" if res.ok and not message else "failed"
+    res.info["sweep_point"] = {"id": job["id"], "parameters": job["params"], "hash": job["hash"],
+                               "metrics": values}
+    write(res, Path(job["out"]))
+    return make_row(job, values, status, message, res.wall_time)
+
+
+def make_row(job: dict, values: dict, status: str, message: str, wall: float | None) -> dict:
+    return {"id": job["id"], **job["params"], **values, "status": status, "message": message,
+            "wall_time_s": wall}
+
+
+def make_jobs(sweep, out: Path) -> list[dict]:
+    metric_specs = [(m.name, m.expression) for m in sweep.metrics]
+    return [{"id": p.id, "file": str(sweep.file), "data": p.data, "params": p.params, "hash": p.hash,
+             "metrics": metric_specs, "out": str(out / "points" / p.id)} for p in sweep.points]
+
+
+# -- resume -----------------------------------------------------------------------------------------------
+
+def read_timeseries(path: Path):
+    import numpy as np
+
+    with open(path) as f:
+        columns = f.readline().strip().split(",")
+    return columns, np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+
+
+def reused_row(job: dict) -> dict | None:
+    """The row of a point already done with the same hash, its metrics recomputed from its time series."""
+    pdir = Path(job["out"])
+    try:
+        meta = json.loads((pdir / "run.json").read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+    if meta.get("status") != "ok" or (meta.get("sweep_point") or {}).get("hash") != job["hash"]:
+        return None
+    if not (pdir / "timeseries.csv").is_file():
+        return None
+    values, message = compute_metrics(job["metrics"], *read_timeseries(pdir / "timeseries.csv"))
+    return make_row(job, values, "failed" if message else "ok", message, meta.get("wall_time_s"))
+
+
+# -- the summary ----------------------------------------------------------------------------------------
+
+def cell(v) -> str:
+    """A CSV cell: floats as repr (they read back exactly), booleans and arrays as TOML/JSON."""
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (list, dict)):
+        return json.dumps(v)
+    return repr(v) if isinstance(v, float) else str(v)
+
+
+def write_summary(path: Path, sweep, rows: dict) -> None:
+    from .sweep_file import RESERVED_COLUMNS
+
+    header = ["id", *sweep.keys, *(m.name for m in sweep.metrics), *RESERVED_COLUMNS[1:]]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        for p in sweep.points:
+            row = rows.get(p.id) or {"id": p.id, **p.params, "status": "not run"}
+            if isinstance(row.get("wall_time_s"), float):
+                row = {**row, "wall_time_s": round(row["wall_time_s"], 3)}
+            w.writerow([cell(row.get(k)) for k in header])
+
+
+# -- the command ----------------------------------------------------------------------------------------
+
+def _local(jobs: list[dict], workers: int | None):
+    from .pool import JobFailed, run_jobs
+
+    for i, result in run_jobs(run_point, jobs, workers):
+        if isinstance(result, JobFailed):
+            result = make_row(jobs[i], {}, "failed", str(result), None)
+        yield i, result
+
+
+def run(a) -> int:
+    from .progress import Progress
+    from .sweep_file import load_sweep
+
+    if a.workers is not None and a.workers < 1:
+        raise InputError(f"--workers: expected a positive number, got {a.workers}")
+    if a.workers is not None and a.scheduler:
+        raise InputError("--workers applies to local runs; with --scheduler the Dask cluster's workers run the points")
+    sweep = load_sweep(a.file)
+    out = Path(a.out) if a.out else Path("results") / sweep.name
+    jobs = make_jobs(sweep, out)
+    rows = {}
+    if a.resume:
+        for job in jobs:
+            row = reused_row(job)
+            if row is not None:
+                rows[job["id"]] = row
+    reused = len(rows)
+    todo = [j for j in jobs if j["id"] not in rows]
+
+    if not todo:
+        results = iter(())
+    elif a.scheduler:
+        from .sweep_dask import run_dask
+
+        results = run_dask(a.scheduler, todo, sweep.fmu_files)  # connects now: bad input before any summary
+    else:
+        results = _local(todo, a.workers)
+    bar = Progress(len(todo), f"sweep {sweep.name}", enabled=not a.quiet, delay=0.0)
+    try:
+        for done, (i, row) in enumerate(results, 1):
+            rows[todo[i]["id"]] = row
+            bar.update(done, f"{done}/{len(todo)} points")
+    finally:
+        bar.close()
+        write_summary(out / "summary.csv", sweep, rows)
+
+    failed = [r for r in rows.values() if r["status"] != "ok"]
+    for r in failed:
+        print(f"flapcosim: sweep point {r['id']} failed: {r['message']}", file=sys.stderr)
+    if a.plot:
+        from .sweep_plot import plot_sweep
+
+        plot_sweep(sweep, rows, out / "plots")
+    if not a.quiet:
+        again = f" ({reused} already done)" if a.resume else ""
+        print(f"{sweep.name}: {len(jobs)} points{again}: {len(jobs) - len(failed)} ok, {len(failed)} failed;"
+              f" summary in {out / 'summary.csv'}")
+    return 1 if failed else 0
