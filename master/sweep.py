@@ -23,7 +23,6 @@ from pathlib import Path
 from .errors import FlapcosimError, InputError
 
 
-
 def add_arguments(p) -> None:
     p.add_argument("file", help="a sweep file: a scenario with a [sweep] table")
     p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the number of cores)")
