@@ -14,7 +14,9 @@ units.  The definitions (docs/paper-results.md):
   it, the mean over each ALPHA_INTERVAL (1 ms) centred on the output grid (metrics.interval_rate
   of the shaft speed); peak = max |alpha|; RMS error index = RMS(alpha - alpha_ideal) /
   RMS(alpha_ideal) over the window;
-- relative error against the ideal = (peak - peak_ideal) / peak_ideal.
+- relative error against the ideal = |peak - peak_ideal| / peak_ideal: a magnitude, as the paper
+  reports its relative errors (Table 4 lists the 4 Hz angle, 3.785 deg simulated against 3.986
+  measured, as 5.043 %).  Sec. 5.6 compares the loaded runs with the no-load ideal (paper_data).
 """
 
 from __future__ import annotations
@@ -127,11 +129,11 @@ def _same_grid(a: Series, b: Series) -> None:
 
 
 def omega_rel(s: Series, ideal: Series) -> float:
-    return 100 * metrics.rel_error(s.omega_peak(), ideal.omega_peak())
+    return 100 * abs(metrics.rel_error(s.omega_peak(), ideal.omega_peak()))
 
 
 def alpha_rel(s: Series, ideal: Series) -> float:
-    return 100 * metrics.rel_error(s.alpha_peak(), ideal.alpha_peak())
+    return 100 * abs(metrics.rel_error(s.alpha_peak(), ideal.alpha_peak()))
 
 
 def alpha_rms(s: Series, ideal: Series) -> float:

@@ -207,8 +207,8 @@ LOADS = (500, 1000, 2000)
 
 
 def _load_rel_error_grows(S):
-    v = [omega_rel(S[f"s56_load{T}"], S[f"s56_load{T}_ideal"]) for T in LOADS]
-    return _rising(v), f"omega rel. error {_fmt(v, '%')} at 500/1000/2000 N.m"
+    v = [omega_rel(S[f"s56_load{T}"], S["s54_ema_ideal"]) for T in LOADS]  # the no-load ideal (Fig. 24b)
+    return _rising(v), f"omega rel. error against the no-load ideal {_fmt(v, '%')} at 500/1000/2000 N.m"
 
 
 def _load_reduces_rms(S):
@@ -281,7 +281,7 @@ CLAIMS: tuple[Claim, ...] = (
                                                                             ("4", "ideal"))),
           _cosim_rms_higher_both),
     Claim("Sec. 5.6: the greater the load, the larger the velocity error against the ideal",
-          tuple(f"s56_load{T}{s}" for T in LOADS for s in ("", "_ideal")), _load_rel_error_grows),
+          ("s54_ema_ideal",) + tuple(f"s56_load{T}" for T in LOADS), _load_rel_error_grows),
     Claim("Sec. 5.6: the load lowers the acceleration RMS index (absorbs the impact energy)",
           ("s54_ema_j1", "s54_ema_ideal") + tuple(f"s56_load{T}{s}" for T in LOADS for s in ("", "_ideal")),
           _load_reduces_rms),

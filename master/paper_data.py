@@ -101,9 +101,10 @@ def _cells() -> list[Cell]:
                 _cell("Table 8", "alpha_rms", f"{model_name[model]}, rigid", rms_r, rigid, ideal),
                 _cell("Table 8", "alpha_peak", f"{model_name[model]}, rigid-flexible", ap_f, flex),
                 _cell("Table 8", "alpha_rms", f"{model_name[model]}, rigid-flexible", rms_f, flex, ideal)]
-    # section 5.6: load (EMA as 5.5, J1 0.1 mm, rigid)
+    # section 5.6: load (EMA as 5.5, J1 0.1 mm, rigid).  The velocity errors are "compared with the
+    # ideal", the one curve without clearance of Fig. 24b: the no-load ideal (docs/calibration.md 4)
     for T, w in ((500, 0.393), (1000, 0.732), (2000, 1.303)):
-        out.append(_cell("Section 5.6", "omega_rel", f"{T} N.m", w, f"s56_load{T}", f"s56_load{T}_ideal"))
+        out.append(_cell("Section 5.6", "omega_rel", f"{T} N.m", w, f"s56_load{T}", "s54_ema_ideal"))
     out.append(_cell("Section 5.6", "alpha_rms", "no load", 10.575, "s54_ema_j1", "s54_ema_ideal"))
     for T, r in ((500, 1.927), (1000, 1.426), (2000, 1.581)):
         out.append(_cell("Section 5.6", "alpha_rms", f"{T} N.m", r, f"s56_load{T}", f"s56_load{T}_ideal"))

@@ -70,3 +70,21 @@ def test_pulse_count():
     assert metrics.pulse_count(t, y, np.zeros_like(t), 1.0) == 4
     assert metrics.pulse_count(t, y, np.zeros_like(t), 1.0, start=0.5) == 1
     assert metrics.pulse_count(t, y, np.zeros_like(t), 6.0) == 0
+
+
+def test_paper_relative_errors_are_magnitudes():
+    """The paper reports relative errors as magnitudes (Table 4: 3.785 against 3.986 is 5.043 %)."""
+    from flapcosim import paper_cases as pc
+
+    t = _grid(stop=1.5)
+
+    def series(name, scale):
+        w = scale * np.sin(2 * math.pi * 2.0 * t)
+        return pc.Series.from_run({"name": name, "time": t, "frequency": 2.0, "wall_time": 0.0,
+                                   "linkage.rod_position": w, "linkage.shaft_angle": w,
+                                   "linkage.shaft_speed": w, "linkage.shaft_acceleration": w})
+
+    ideal, low, high = series("ideal", 1.0), series("low", 0.99), series("high", 1.01)
+    assert pc.omega_rel(low, ideal) == pytest.approx(1.0, rel=1e-9)
+    assert pc.omega_rel(high, ideal) == pytest.approx(1.0, rel=1e-9)
+    assert pc.alpha_rel(low, ideal) == pytest.approx(1.0, rel=1e-6)
