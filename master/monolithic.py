@@ -14,8 +14,6 @@ location (`flapcosim.linkage.integrator`), at a tight tolerance.  Average-value 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -23,9 +21,9 @@ from .ema import kernel as EK
 from .ema.dynamics import NX, V_N, X_N, derivatives
 from .ema.parameters import DEFAULTS as EMA_DEFAULTS
 from .ema.parameters import P_FI, pack
-from .linkage.dynamics import AUX_FDRIVE, AUX_PER_JOINT, AUX_SIZE, AUX_THDD, G_CL1, G_FLOOR, G_ONSET, S, evaluate
+from .linkage.dynamics import AUX_FDRIVE, AUX_SIZE, AUX_THDD, S, evaluate
 from .linkage.integrator import A21, A31, A32, A41, A42, A43, A51, A52, A53, A54, A61, A62, A63, A64, A65
-from .linkage.integrator import B1, B3, B4, B5, B6, E1, E3, E4, E5, E6, E7
+from .linkage.integrator import B1, B3, B4, B5, B6, error_norm, latch_contacts, next_step, onset_step
 from .linkage.model import LinkageModel
 
 RTOL = 1e-8  # relative tolerance of the joint integration
@@ -51,7 +49,6 @@ def _advance(t, t_end, z, h, flags, vd0, ud, uq, u_load, p, G, cb, om, sl, atol,
     N = z.shape[0]
     aux_new = np.zeros(AUX_SIZE)
     k1 = _rhs(z, ud, uq, u_load, p, G, cb, om, sl, flags, vd0, aux)
-    tol_on = G[G_ONSET]
     retries = 0
     hmin = 1e-14 * max(1.0, abs(t_end))
     yt = np.empty(N)
@@ -83,30 +80,13 @@ def _advance(t, t_end, z, h, flags, vd0, ud, uq, u_load, p, G, cb, om, sl, atol,
         for i in range(N):
             znew[i] = z[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
         k7 = _rhs(znew, ud, uq, u_load, p, G, cb, om, sl, flags, vd0, aux_new)
-        err = 0.0
-        for i in range(N):
-            ei = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
-            r = ei / (atol[i] + rtol * max(abs(z[i]), abs(znew[i])))
-            err += r * r
-        err = math.sqrt(err / N)
-        if not math.isfinite(err):
-            err = 1e10
+        err = error_norm(h, k1, k3, k4, k5, k6, k7, z, znew, atol, rtol)
         if err > 1.0:
             h = h * max(0.2, 0.9 * err ** -0.2)
             if h < hmin:
                 return t, h, False
             continue
-        hon = h  # a contact onset inside the step: shorten the step to land on it
-        for j in range(4):
-            if G[G_CL1 + j] > 0.0 and flags[j] == 0:
-                dn = aux_new[j * AUX_PER_JOINT]
-                if dn > tol_on:
-                    do = aux[j * AUX_PER_JOINT]
-                    if do > 0.5 * tol_on:
-                        do = 0.0
-                    frac = min(max((0.5 * tol_on - do) / (dn - do), 0.05), 0.95)
-                    if h * frac < hon:
-                        hon = h * frac
+        hon = onset_step(h, G, flags, aux, aux_new)  # a contact onset inside the step: land on it
         if hon < h and retries < 30:
             retries += 1
             h = hon
@@ -115,25 +95,11 @@ def _advance(t, t_end, z, h, flags, vd0, ud, uq, u_load, p, G, cb, om, sl, atol,
         t = t_end if last else t + h
         for i in range(N):
             z[i] = znew[i]
-        changed = False
-        for j in range(4):
-            if G[G_CL1 + j] > 0.0:
-                dn = aux_new[j * AUX_PER_JOINT]
-                if flags[j] == 0 and dn > 0.0:
-                    flags[j] = 1
-                    vd0[j] = max(aux_new[j * AUX_PER_JOINT + 5], G[G_FLOOR])
-                    changed = True
-                elif flags[j] == 1 and dn <= 0.0:
-                    flags[j] = 0
-                    changed = True
+        changed, _ = latch_contacts(G, flags, vd0, aux_new)
         for i in range(AUX_SIZE):
             aux[i] = aux_new[i]
         k1 = _rhs(z, ud, uq, u_load, p, G, cb, om, sl, flags, vd0, aux) if changed else k7
-        fac = 5.0 if err < 1e-10 else min(5.0, max(0.2, 0.9 * err ** -0.2))
-        if clipped:
-            h = max(h_prop, h * fac) if fac >= 1.0 else min(h_prop, h * fac)
-        else:
-            h = h * fac
+        h = next_step(h, h_prop, err, clipped)
     return t, h, True
 
 

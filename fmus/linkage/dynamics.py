@@ -130,6 +130,18 @@ def _mass_solve(diag, Mr, nr, rhs, n):
 
 
 @njit(cache=True)
+def _bearing_moment_on_rod(Q, mb, nx, ny, ell, slopes, k):
+    """The friction moment mb at a rod eye, carried by the rod: a force couple across its two ends
+    (rigid motion) plus its work on the bending modes through the end slopes."""
+    Q[XA] -= mb * nx / ell
+    Q[YA] -= mb * ny / ell
+    Q[XB] += mb * nx / ell
+    Q[YB] += mb * ny / ell
+    for i in range(k):
+        Q[ETA + i] += mb * slopes[i]
+
+
+@njit(cache=True)
 def _contact(G, j, pbx, pby, vbx, vby, wb, pjx, pjy, vjx, vjy, wj, flag, vd0, aux):
     """Force on the journal (Fx, Fy) at the contact point, moments on journal and bearing."""
     clr = G[G_CL1 + j]
@@ -305,12 +317,7 @@ def evaluate(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux):
         Q[PHI] += _cross(r2x, r2y, fx, fy) + mj
         Q[XA] -= fx
         Q[YA] -= fy
-        Q[XA] -= mb * nx / ell
-        Q[YA] -= mb * ny / ell
-        Q[XB] += mb * nx / ell
-        Q[YB] += mb * ny / ell
-        for i in range(k):
-            Q[ETA + i] += mb * sl[0, i]
+        _bearing_moment_on_rod(Q, mb, nx, ny, ell, sl[0], k)
     else:
         for r in range(2):
             J[m + r, X3 + r] = 1.0
@@ -339,12 +346,7 @@ def evaluate(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux):
         Q[TH] += _cross(r4x, r4y, fx, fy) + mj
         Q[XB] -= fx
         Q[YB] -= fy
-        Q[XA] -= mb * nx / ell
-        Q[YA] -= mb * ny / ell
-        Q[XB] += mb * nx / ell
-        Q[YB] += mb * ny / ell
-        for i in range(k):
-            Q[ETA + i] += mb * sl[1, i]
+        _bearing_moment_on_rod(Q, mb, nx, ny, ell, sl[1], k)
     else:
         for r in range(2):
             J[m + r, TH] = -r4y if r == 0 else r4x

@@ -37,6 +37,75 @@ ST_STEPS, ST_REJECTS, ST_ONSETS, ST_EVALS, ST_RETRIES = 0, 1, 2, 3, 4
 STATS_SIZE = 5
 
 
+# --- step control shared with the monolithic reference (flapcosim.monolithic), which runs the
+# same loop on a larger state: the RK stages need the right-hand side, these parts do not ---
+
+@njit(cache=True)
+def error_norm(h, k1, k3, k4, k5, k6, k7, y, ynew, atol, rtol):
+    """RMS of the embedded error estimate over the tolerances (1e10 when not finite)."""
+    N = y.shape[0]
+    err = 0.0
+    finite = True
+    for i in range(N):
+        ei = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
+        sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
+        r = ei / sc
+        err += r * r
+        if not math.isfinite(ynew[i]):
+            finite = False
+    err = math.sqrt(err / N)
+    if not finite or not math.isfinite(err):
+        err = 1e10
+    return err
+
+
+@njit(cache=True)
+def onset_step(h, G, flags, aux, aux_new):
+    """The step that lands a contact onset inside (0, tol] (h itself when no joint starts contact)."""
+    tol_on = G[G_ONSET]
+    hon = h
+    for j in range(4):
+        if G[G_CL1 + j] > 0.0 and flags[j] == 0:
+            dn = aux_new[j * AUX_PER_JOINT]
+            if dn > tol_on:
+                do = aux[j * AUX_PER_JOINT]
+                if do > 0.5 * tol_on:
+                    do = 0.0
+                frac = (0.5 * tol_on - do) / (dn - do)
+                frac = min(max(frac, 0.05), 0.95)
+                if h * frac < hon:
+                    hon = h * frac
+    return hon
+
+
+@njit(cache=True)
+def latch_contacts(G, flags, vd0, aux_new):
+    """After an accepted step: flag onsets (latching vd0) and separations; returns (changed, onsets)."""
+    changed = False
+    onsets = 0
+    for j in range(4):
+        if G[G_CL1 + j] > 0.0:
+            dn = aux_new[j * AUX_PER_JOINT]
+            if flags[j] == 0 and dn > 0.0:
+                flags[j] = 1
+                vd0[j] = max(aux_new[j * AUX_PER_JOINT + 5], G[G_FLOOR])
+                onsets += 1
+                changed = True
+            elif flags[j] == 1 and dn <= 0.0:
+                flags[j] = 0
+                changed = True
+    return changed, onsets
+
+
+@njit(cache=True)
+def next_step(h, h_prop, err, clipped):
+    """The step proposed after an accepted one (a step clipped to the interval's end keeps its proposal)."""
+    fac = 5.0 if err < 1e-10 else min(5.0, max(0.2, 0.9 * err ** -0.2))
+    if clipped:
+        return max(h_prop, h * fac) if fac >= 1.0 else min(h_prop, h * fac)
+    return h * fac
+
+
 @njit(cache=True)
 def advance(t, t_end, y, h, flags, vd0, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats, aux):
     """Integrate y from t to t_end in place. Returns (t, next h, ok)."""
@@ -44,7 +113,6 @@ def advance(t, t_end, y, h, flags, vd0, u_nut, u_load, G, cb, om, sl, atol, rtol
     aux_new = np.zeros(AUX_SIZE)
     k1 = evaluate(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux)
     stats[ST_EVALS] += 1
-    tol_on = G[G_ONSET]
     retries = 0
     hmin = 1e-14 * max(1.0, abs(t_end))
     yt = np.empty(N)
@@ -78,37 +146,14 @@ def advance(t, t_end, y, h, flags, vd0, u_nut, u_load, G, cb, om, sl, atol, rtol
             ynew[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
         k7 = evaluate(ynew, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
         stats[ST_EVALS] += 6
-        err = 0.0
-        finite = True
-        for i in range(N):
-            ei = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
-            sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
-            r = ei / sc
-            err += r * r
-            if not math.isfinite(ynew[i]):
-                finite = False
-        err = math.sqrt(err / N)
-        if not finite or not math.isfinite(err):
-            err = 1e10
+        err = error_norm(h, k1, k3, k4, k5, k6, k7, y, ynew, atol, rtol)
         if err > 1.0:
             stats[ST_REJECTS] += 1
             h = h * max(0.2, 0.9 * err ** -0.2)
             if h < hmin:
                 return t, h, False
             continue
-        # contact onset inside the step? shorten the step to land on it
-        hon = h
-        for j in range(4):
-            if G[G_CL1 + j] > 0.0 and flags[j] == 0:
-                dn = aux_new[j * AUX_PER_JOINT]
-                if dn > tol_on:
-                    do = aux[j * AUX_PER_JOINT]
-                    if do > 0.5 * tol_on:
-                        do = 0.0
-                    frac = (0.5 * tol_on - do) / (dn - do)
-                    frac = min(max(frac, 0.05), 0.95)
-                    if h * frac < hon:
-                        hon = h * frac
+        hon = onset_step(h, G, flags, aux, aux_new)  # a contact onset inside the step: land on it
         if hon < h and retries < 30:
             retries += 1
             stats[ST_RETRIES] += 1
@@ -119,18 +164,8 @@ def advance(t, t_end, y, h, flags, vd0, u_nut, u_load, G, cb, om, sl, atol, rtol
         t = t_end if last else t + h
         for i in range(N):
             y[i] = ynew[i]
-        changed = False
-        for j in range(4):
-            if G[G_CL1 + j] > 0.0:
-                dn = aux_new[j * AUX_PER_JOINT]
-                if flags[j] == 0 and dn > 0.0:
-                    flags[j] = 1
-                    vd0[j] = max(aux_new[j * AUX_PER_JOINT + 5], G[G_FLOOR])
-                    stats[ST_ONSETS] += 1
-                    changed = True
-                elif flags[j] == 1 and dn <= 0.0:
-                    flags[j] = 0
-                    changed = True
+        changed, onsets = latch_contacts(G, flags, vd0, aux_new)
+        stats[ST_ONSETS] += onsets
         for i in range(AUX_SIZE):
             aux[i] = aux_new[i]
         if changed:
@@ -139,9 +174,5 @@ def advance(t, t_end, y, h, flags, vd0, u_nut, u_load, G, cb, om, sl, atol, rtol
         else:
             k1 = k7
         stats[ST_STEPS] += 1
-        fac = 5.0 if err < 1e-10 else min(5.0, max(0.2, 0.9 * err ** -0.2))
-        if clipped:
-            h = max(h_prop, h * fac) if fac >= 1.0 else min(h_prop, h * fac)
-        else:
-            h = h * fac
+        h = next_step(h, h_prop, err, clipped)
     return t, h, True
