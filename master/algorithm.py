@@ -17,7 +17,10 @@ with extrapolation 1 the value at the step's midpoint, extrapolated
 (1.5 y_n - 0.5 y_{n-1}) or, for Gauss-Seidel sources that already stepped,
 interpolated ((y_n + y_{n+1}) / 2).  For FMUs that hold their inputs constant
 this turns the coupling error from first to second order in h.  Master signals
-are evaluated at t_n (hold) or at t_n + h/2.
+are evaluated at t_n (hold) or at t_n + h/2.  An input the slave samples at the
+step's start (a digital controller's measurement: `sampled_inputs` of the
+scenario's FMU table) always gets its value at t_n: a midpoint value would lead
+the sampled signal by h/2, a first-order error of its own.
 
 Outputs with direct feed-through (ModelStructure dependencies) are read only
 after their slave's inputs carry the values of the same instant: at each
@@ -47,7 +50,11 @@ class _Link:
     conn_slots: np.ndarray  # indices into U of connected slots
     conn_src: np.ndarray  # matching indices into Y
     conn_src_before: np.ndarray  # bool: source slave steps before this one (Gauss-Seidel)
-    signals: list  # (index into U, signal)
+    conn_sampled: np.ndarray  # bool: the slave samples this input at the step's start
+    signals: list  # (index into U, signal, sampled)
+
+    def __post_init__(self):
+        self.any_sampled = bool(self.conn_sampled.any())
 
 
 class Coupling:
@@ -102,7 +109,8 @@ class Coupling:
         for s in order:
             items = u_vars[s]
             sl = slice(m, m + len(items))
-            vrs, slots, src, before, sigs = [], [], [], [], []
+            sampled_names = set(system.scenario.fmus[s].get("sampled_inputs", ()))
+            vrs, slots, src, before, sampled, sigs = [], [], [], [], [], []
             for k, (kind, x) in enumerate(items):
                 var = x.dst_var if kind == "conn" else x.var
                 vrs.append(var.vr)
@@ -111,11 +119,12 @@ class Coupling:
                     slots.append(m + k)
                     src.append(self.y_index[(x.src, x.src_var.name)])
                     before.append(rank[x.src] < rank[s])
+                    sampled.append(var.name in sampled_names)
                 else:
-                    sigs.append((m + k, x.signal))
+                    sigs.append((m + k, x.signal, var.name in sampled_names))
             port = slaves[s].real_port(vrs, self.U[sl])
             self.links[s] = _Link(s, port, sl, np.array(slots, int), np.array(src, int),
-                                  np.array(before, bool), sigs)
+                                  np.array(before, bool), np.array(sampled, bool), sigs)
             m += len(items)
 
         self.ft_order, self.non_ft = self._feedthrough_order(real_conns)
@@ -160,7 +169,7 @@ class Coupling:
         U = self.U
         if link.conn_slots.size:
             U[link.conn_slots] = self.Y[link.conn_src]
-        for k, sig in link.signals:
+        for k, sig, _ in link.signals:
             U[k] = sig(t)
 
     def _fill_step(self, link: _Link, t: float):
@@ -173,16 +182,18 @@ class Coupling:
                 if self.extrapolation:
                     new = 0.5 * (old + Y[src])
                     ext = 1.5 * old - 0.5 * self.Y_prev[src] if self.have_prev else old
-                    U[link.conn_slots] = np.where(before, new, ext)
+                    value = np.where(before, new, ext)
                 else:
-                    U[link.conn_slots] = np.where(before, Y[src], old)
+                    value = np.where(before, Y[src], old)
+                U[link.conn_slots] = np.where(link.conn_sampled, old, value) if link.any_sampled else value
             elif self.extrapolation and self.have_prev:
-                U[link.conn_slots] = 1.5 * Y[src] - 0.5 * self.Y_prev[src]
+                ext = 1.5 * Y[src] - 0.5 * self.Y_prev[src]
+                U[link.conn_slots] = np.where(link.conn_sampled, Y[src], ext) if link.any_sampled else ext
             else:
                 U[link.conn_slots] = Y[src]
         tm = t + 0.5 * h if self.extrapolation else t
-        for k, sig in link.signals:
-            U[k] = sig(tm)
+        for k, sig, sampled in link.signals:
+            U[k] = sig(t if sampled else tm)
 
     def _fill_predicted(self, link: _Link):
         """Inputs of a slave that just stepped (Gauss-Seidel), predicted at t_{n+1}."""

@@ -22,7 +22,7 @@ from .signals import SignalError, make_signal
 
 TOP_KEYS = {"name", "description", "extends", "experiment", "fmus", "connections", "inputs", "outputs"}
 EXPERIMENT_KEYS = {"start", "stop", "step", "algorithm", "order", "extrapolation", "output_interval"}
-FMU_KEYS = {"fmu", "parameters"}
+FMU_KEYS = {"fmu", "parameters", "sampled_inputs"}
 CONNECTION_KEYS = {"from", "to"}
 OUTPUT_KEYS = {"variables"}
 ALGORITHMS = ("gauss-seidel", "jacobi")
@@ -262,7 +262,11 @@ def check(data: dict, file: Path) -> Scenario:
         if not isinstance(params, dict):
             bad(("fmus", inst, "parameters"), f"expected a table, got {_type_name(params)}")
             params = {}
-        fmus[inst] = {"fmu": ref, "parameters": dict(params)}
+        sampled = spec.get("sampled_inputs", [])
+        if not isinstance(sampled, list) or not all(isinstance(x, str) and x for x in sampled):
+            bad(("fmus", inst, "sampled_inputs"), "expected an array of input variable names")
+            sampled = []
+        fmus[inst] = {"fmu": ref, "parameters": dict(params), "sampled_inputs": list(sampled)}
 
     if exp.order is not None:
         for i, inst in enumerate(exp.order):

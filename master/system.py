@@ -149,6 +149,13 @@ def describe(sc: Scenario) -> System:
             tp = type_problem(v, value)
             if tp:
                 problems.append(f"{where}: wrong type: {tp}")
+        for name in spec["sampled_inputs"]:
+            where = f"{f}: {key_path('fmus', inst, 'sampled_inputs')}"
+            v = vars_.get(name)
+            if v is None:
+                problems.append(f"{where}: instance '{inst}' has no variable {name!r}{close(name, vars_)}")
+            elif v.causality != "input" or v.type != "Real":
+                problems.append(f"{where}: '{inst}.{name}' is not a Real input")
 
     connections: list[Connection] = []
     sources: dict[tuple[str, str], str] = {}
