@@ -24,7 +24,7 @@ import numpy as np
 CASE = "s54_ema_j1"
 STEPS = (1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5)
 SCHEMES = tuple((alg, ex) for alg in ("jacobi", "gauss-seidel") for ex in (0, 1))
-DEFAULT = ("gauss-seidel", 0, 1e-4)  # the paper scenarios' setting (scenarios/paper/linkage.toml)
+DEFAULT = ("gauss-seidel", 1, 1e-4)  # the paper scenarios' setting (scenarios/paper/linkage.toml)
 REF_GRID = 1e-4  # the monolithic record: every controller sample
 TARGETS = {"theta": 0.005, "alpha": 0.05}
 

@@ -24,26 +24,38 @@ def cosim(project_fmu):
 
 def test_interface_variables_close_the_loop(cosim):
     t = cosim["time"]
-    x_nut, s_rod = cosim["ema.nut_position"], cosim["linkage.rod_position"]
-    # The rod follows the nut up to the drive spring's deflection (rod_force / 1e9 N/m < 0.3 um) and
-    # the zero-order hold of the coupling: with Gauss-Seidel the linkage holds the nut velocity of
-    # the step's end, so its drive set point leads the nut by h/2 * nut_velocity (6 um at 0.13 m/s).
+    x_nut, s_rod, f_rod = cosim["ema.nut_position"], cosim["linkage.rod_position"], cosim["linkage.rod_force"]
+    # The rod follows the nut up to the drive spring's deflection, rod_force / 1e9 N/m (< 0.3 um):
+    # with extrapolation (the paper scenarios' default) the linkage holds the nut velocity of the
+    # step's midpoint, so its drive set point integrates the nut's motion to O(h^2).
     h = t[1] - t[0]
-    lead = 0.5 * h * cosim["ema.nut_velocity"]
-    assert np.max(np.abs(s_rod - x_nut)) > 4e-6
-    assert np.max(np.abs(s_rod - x_nut - lead)) < 1e-6
+    deflection = f_rod / 1e9
+    assert np.max(np.abs(deflection)) > 1e-7
+    assert np.max(np.abs(s_rod - x_nut + deflection)) < 1e-7
+    # with a zero-order hold the linkage holds the nut velocity of the step's end (Gauss-Seidel), so
+    # its set point leads the nut by h/2 * nut_velocity (6 um at 0.13 m/s)
+    hold = run_file(case_path("s54_ema_j1"), stop_time=STOP, overrides=[("experiment.extrapolation", 0)])
+    lead = 0.5 * h * hold["ema.nut_velocity"]
+    residual = hold["linkage.rod_position"] - hold["ema.nut_position"] + hold["linkage.rod_force"] / 1e9
+    assert np.max(np.abs(residual)) > 4e-6
+    assert np.max(np.abs(residual - lead)) < 1e-7
     # the EMA moves its 10 mm command and the shaft turns through the 114.4 mm/rad arm
     assert 8e-3 < s_rod.max() < 11e-3
     arm = s_rod[t > 0.1] / cosim["linkage.shaft_angle"][t > 0.1]
     assert np.median(arm) == pytest.approx(0.1144, rel=0.02)
     # the rod force reaches the EMA: the screw pushes the nut/rod mass against it (8 kg * a is small)
-    f_prsm, f_rod = cosim["ema.prsm_force"], cosim["linkage.rod_force"]
+    f_prsm = cosim["ema.prsm_force"]
     assert np.max(np.abs(f_rod)) > 50.0
     assert np.corrcoef(f_prsm[t > 0.1], f_rod[t > 0.1])[0, 1] > 0.95
 
 
-def test_default_step_matches_the_monolithic_reference(cosim):
-    t_ref, ref = simulate(case_path("s54_ema_j1"), stop_time=STOP)
+@pytest.fixture(scope="module")
+def reference():
+    return simulate(case_path("s54_ema_j1"), stop_time=STOP)
+
+
+def test_default_step_matches_the_monolithic_reference(cosim, reference):
+    t_ref, ref = reference
     t = cosim["time"]
     assert t.shape == t_ref.shape and np.allclose(t, t_ref)
     th, th_ref = cosim["linkage.shaft_angle"], ref["linkage.shaft_angle"]
@@ -56,3 +68,19 @@ def test_default_step_matches_the_monolithic_reference(cosim):
     idx = np.rint(coarse["time"] / 1e-4).astype(int)
     err_coarse = np.max(np.abs(coarse["linkage.shaft_angle"] - th_ref[idx]))
     assert err_coarse > 2 * np.max(np.abs(th - th_ref))
+
+
+def test_sampled_inputs_get_the_value_of_the_sampling_instant(cosim, reference, tmp_path):
+    # The EMA's controller samples rod_position and position_command at each step's start
+    # (system.toml: sampled_inputs).  Handed the extrapolated midpoint values instead, it sees
+    # them h/2 early: a first-order error that swamps the second-order coupling of rod_force.
+    _, ref = reference
+    th_ref = ref["linkage.shaft_angle"]
+    err = np.max(np.abs(cosim["linkage.shaft_angle"] - th_ref))
+    undeclared = tmp_path / "undeclared.toml"
+    undeclared.write_text(f'extends = "{case_path("s54_ema_j1").as_posix()}"\nname = "undeclared"\n'
+                          '[fmus.ema]\nsampled_inputs = []\n')
+    res = run_file(undeclared, stop_time=STOP)
+    assert res.ok, res.message
+    err_undeclared = np.max(np.abs(res["linkage.shaft_angle"] - th_ref))
+    assert err_undeclared > 5 * err
