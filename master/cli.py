@@ -66,6 +66,8 @@ def cmd_info(a) -> int:
     print(f"{m.path}\n  model {m.model_name} (identifier {m.identifier}), FMI {m.fmi_version}, "
           f"{m.generation_tool or 'unknown tool'}")
     print("  capabilities: " + ", ".join(f"{k}={'yes' if v else 'no'}" for k, v in m.capabilities.items()))
+    if m.sampled_inputs:
+        print("  sampled at each step's start (held at t_n under extrapolation): " + ", ".join(m.sampled_inputs))
     rows = [("name", "causality", "variability", "type", "unit", "start", "description")]
     for v in m.variables.values():
         rows.append((v.name, v.causality, v.variability, v.type, v.unit or "",

@@ -61,6 +61,7 @@ class ModelInfo:
     units: dict[str, tuple]  # unit name -> base-unit exponents (kg, m, s, A, K, mol, cd, rad) and factor
     capabilities: dict[str, bool] = field(default_factory=dict)
     _md: object = None
+    sampled_inputs: tuple[str, ...] = ()  # inputs annotated as sampled at the step's start (fmubuild)
 
 
 def sha256_of(path: Path) -> str:
@@ -113,8 +114,23 @@ def read_model(path: Path) -> ModelInfo:
     }
     return ModelInfo(
         path, sha256_of(path), md.fmiVersion, md.modelName, cs.modelIdentifier, md.guid,
-        md.generationTool, variables, units, caps, md,
+        md.generationTool, variables, units, caps, md, _sampled_inputs(path),
     )
+
+
+def _sampled_inputs(path: Path) -> tuple[str, ...]:
+    """Inputs with the flapcosim annotation <Tool name="flapcosim"><SampledInput/> (fmpy does not read
+    annotations); a third-party FMU has none."""
+    import zipfile
+    from xml.etree import ElementTree as ET
+
+    from .fmubuild import ANNOTATION_TOOL, SAMPLED_TAG
+
+    with zipfile.ZipFile(path) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    return tuple(sv.get("name") for sv in root.iterfind("ModelVariables/ScalarVariable")
+                 if sv.get("causality") == "input"
+                 and sv.find(f"Annotations/Tool[@name='{ANNOTATION_TOOL}']/{SAMPLED_TAG}") is not None)
 
 
 def extracted(info: ModelInfo) -> Path:

@@ -9,9 +9,11 @@ that name.
 pythonfmu leaves the modelDescription unfinished: no units and no
 ModelStructure/InitialUnknowns (PythonFMU#131).  The slave module declares
 `UNITS` (a unit for every Real) and optionally `FEEDTHROUGH` (output -> inputs it
-depends on directly); `finish_model_description` writes them into the XML so
-that `fmpy validate` reports no problem and a master can check units and
-feed-through.
+depends on directly) and `SAMPLED_INPUTS` (inputs it samples at each step's
+start); `finish_model_description` writes them into the XML so that `fmpy
+validate` reports no problem and a master can check units and feed-through.
+Sampled inputs carry a tool annotation, `<Tool name="flapcosim"><SampledInput/>`,
+which FMI 2.0 allows on any ScalarVariable and other tools ignore.
 
 The pythonfmu build itself runs in a child process: it imports the slave and its
 package, and those imports must not linger in a process that may later load the
@@ -34,6 +36,8 @@ from xml.etree import ElementTree as ET
 from .units import BASE_UNITS, UNITS
 
 SLAVE_FILE = "fmu_slave.py"
+ANNOTATION_TOOL = "flapcosim"  # ScalarVariable annotation marking an input sampled at the step's start
+SAMPLED_TAG = "SampledInput"
 
 
 class BuildError(RuntimeError):
@@ -99,19 +103,20 @@ def _build_in_this_process(source_dir: Path, slave_file: str, package_name: str,
         if units is None:
             raise BuildError(f"{source}: no module-level UNITS dict")
         feedthrough = getattr(module, "FEEDTHROUGH", {})
-        finish_fmu(built, units, feedthrough, source=source)
+        sampled = getattr(module, "SAMPLED_INPUTS", ())
+        finish_fmu(built, units, feedthrough, source=source, sampled=sampled)
         # atomic replace: parallel builders (sweep workers) never see half a file
         tmp_dest = dest.with_name(f".{dest.name}.{os.getpid()}.tmp")
         shutil.copyfile(built, tmp_dest)
         os.replace(tmp_dest, dest)
 
 
-def finish_fmu(fmu: Path, units: dict, feedthrough: dict, source: Path | str = "slave") -> None:
-    """Rewrite modelDescription.xml inside `fmu` with units and a full ModelStructure."""
+def finish_fmu(fmu: Path, units: dict, feedthrough: dict, source: Path | str = "slave", sampled=()) -> None:
+    """Rewrite modelDescription.xml inside `fmu` with units, a full ModelStructure and sampled inputs."""
     with zipfile.ZipFile(fmu) as z:
         entries = {name: z.read(name) for name in z.namelist()}
     root = ET.fromstring(entries["modelDescription.xml"])
-    finish_model_description(root, units, feedthrough, source)
+    finish_model_description(root, units, feedthrough, source, sampled)
     ET.indent(root)
     entries["modelDescription.xml"] = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
@@ -119,7 +124,7 @@ def finish_fmu(fmu: Path, units: dict, feedthrough: dict, source: Path | str = "
             z.writestr(name, data)
 
 
-def finish_model_description(root: ET.Element, units: dict, feedthrough: dict, source) -> None:
+def finish_model_description(root: ET.Element, units: dict, feedthrough: dict, source, sampled=()) -> None:
     variables = root.find("ModelVariables")
     svs = list(variables)
     index = {sv.get("name"): i + 1 for i, sv in enumerate(svs)}  # FMI indices are 1-based
@@ -165,6 +170,14 @@ def finish_model_description(root: ET.Element, units: dict, feedthrough: dict, s
         bad = [i for i in ins if i not in inputs]
         if bad:
             raise BuildError(f"{source}: FEEDTHROUGH of '{out_name}' names non-inputs: {', '.join(bad)}")
+
+    bad = [n for n in sampled if n not in inputs]
+    if bad:
+        raise BuildError(f"{source}: SAMPLED_INPUTS names non-inputs: {', '.join(bad)}")
+    for sv in svs:
+        if sv.get("name") in sampled and sv.find("Annotations") is None:
+            tool = ET.SubElement(ET.SubElement(sv, "Annotations"), "Tool", name=ANNOTATION_TOOL)
+            ET.SubElement(tool, SAMPLED_TAG)
 
     structure = root.find("ModelStructure")
     for child in list(structure):

@@ -262,11 +262,14 @@ def check(data: dict, file: Path) -> Scenario:
         if not isinstance(params, dict):
             bad(("fmus", inst, "parameters"), f"expected a table, got {_type_name(params)}")
             params = {}
-        sampled = spec.get("sampled_inputs", [])
-        if not isinstance(sampled, list) or not all(isinstance(x, str) and x for x in sampled):
+        # None: the inputs the FMU itself declares sampled (system.describe)
+        sampled = spec.get("sampled_inputs")
+        if sampled is not None and (not isinstance(sampled, list)
+                                    or not all(isinstance(x, str) and x for x in sampled)):
             bad(("fmus", inst, "sampled_inputs"), "expected an array of input variable names")
-            sampled = []
-        fmus[inst] = {"fmu": ref, "parameters": dict(params), "sampled_inputs": list(sampled)}
+            sampled = None
+        fmus[inst] = {"fmu": ref, "parameters": dict(params),
+                      "sampled_inputs": None if sampled is None else list(sampled)}
 
     if exp.order is not None:
         for i, inst in enumerate(exp.order):

@@ -47,6 +47,7 @@ class System:
     master_inputs: list[MasterInput]
     recorded: list[tuple[str, Variable]]
     order: list[str]
+    sampled: dict[str, set]  # instance -> inputs it samples at the step's start (held at t_n)
     slaves: dict[str, Slave] = field(default_factory=dict)
 
     def free(self):
@@ -132,6 +133,7 @@ def describe(sc: Scenario) -> System:
             return None
         return inst, vars_[var]
 
+    sampled: dict[str, set] = {}
     for inst, spec in sc.fmus.items():
         if inst not in models:
             continue
@@ -149,7 +151,9 @@ def describe(sc: Scenario) -> System:
             tp = type_problem(v, value)
             if tp:
                 problems.append(f"{where}: wrong type: {tp}")
-        for name in spec["sampled_inputs"]:
+        declared = spec["sampled_inputs"]
+        sampled[inst] = set(models[inst].sampled_inputs if declared is None else declared)
+        for name in declared or ():
             where = f"{f}: {key_path('fmus', inst, 'sampled_inputs')}"
             v = vars_.get(name)
             if v is None:
@@ -228,7 +232,7 @@ def describe(sc: Scenario) -> System:
     if problems:
         raise InputError(*problems)
     order = sc.experiment.order or list(sc.fmus)
-    return System(sc, models, connections, master_inputs, recorded, order)
+    return System(sc, models, connections, master_inputs, recorded, order, sampled)
 
 
 def instantiate(system: System, log=None) -> None:

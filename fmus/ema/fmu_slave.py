@@ -37,6 +37,9 @@ OUTPUTS = {
 UNITS = {**PARAMETER_UNITS, **{n: u for n, u, _ in INPUTS}, **{n: u for n, (u, _) in OUTPUTS.items()}}
 # every output is a function of the state: no direct feed-through
 FEEDTHROUGH = {}
+# the digital controller reads these at its sample instants (each step's start), rod_force acts
+# continuously: a master that extrapolates must hand the first two their step-start value
+SAMPLED_INPUTS = ("position_command", "rod_position")
 
 
 class EMA(Fmi2Slave):

@@ -9,6 +9,8 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
+from flapcosim.fmi import read_model
+
 OUTPUTS = ("nut_velocity", "nut_position", "motor_speed", "motor_angle", "i_d", "i_q", "u_d", "u_q",
            "motor_torque", "prsm_force", "anchorage_deflection")
 
@@ -70,6 +72,8 @@ def test_model_description_validates_and_declares_units(ema_fmu):
     assert {k: units[k] for k in expect} == expect
     causality = {v.name: v.causality for v in md.modelVariables}
     assert [n for n in OUTPUTS if causality[n] != "output"] == []
+    # the controller's sampled inputs carry flapcosim's annotation (the schema check above passes with it)
+    assert read_model(ema_fmu).sampled_inputs == ("position_command", "rod_position")
 
 
 def test_state_restore_is_bit_exact_also_in_a_second_instance(ema_fmu, unzipped):
