@@ -18,9 +18,10 @@ with extrapolation 1 the value at the step's midpoint, extrapolated
 interpolated ((y_n + y_{n+1}) / 2).  For FMUs that hold their inputs constant
 this turns the coupling error from first to second order in h.  Master signals
 are evaluated at t_n (hold) or at t_n + h/2.  An input the slave samples at the
-step's start (a digital controller's measurement: declared by the FMU's
-annotation or `sampled_inputs` in the scenario) always gets its value at t_n: a midpoint value would lead
-the sampled signal by h/2, a first-order error of its own.
+step's start (a digital controller's measurement, declared by the FMU's
+annotation or by `sampled_inputs` in the scenario) always gets its value at
+t_n: a midpoint value would lead the sampled signal by h/2, a first-order error
+of its own.
 
 Outputs with direct feed-through (ModelStructure dependencies) are read only
 after their slave's inputs carry the values of the same instant: at each

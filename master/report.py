@@ -135,12 +135,13 @@ def _paper(a) -> int:
     print(f"flapcosim report paper: {len(names)} cases on {a.workers or 'all'} workers", file=sys.stderr)
     S = run_cases(names, out, a.workers, a.stop_time)
     run_wall = time.perf_counter() - t0
-    write_report(S, out, run_wall, figures=not a.no_figures)
-    print(f"report in {out}: {len(S)} cases, {time.perf_counter() - t0:.1f} s wall")
+    summary = write_report(S, out, run_wall, figures=not a.no_figures)
+    print(f"report in {out}: {len(S)} cases, {time.perf_counter() - t0:.1f} s wall; {summary}")
     return 0
 
 
-def write_report(S: dict, out: Path, run_wall: float, figures: bool = True) -> None:
+def write_report(S: dict, out: Path, run_wall: float, figures: bool = True) -> str:
+    """Write DIR/report.md, the JSON files and the figures; return the one-line summary."""
     from . import paper_claims
     from .paper_data import meets_target, target
 
@@ -158,7 +159,8 @@ def write_report(S: dict, out: Path, run_wall: float, figures: bool = True) -> N
              "`target` the issue's accuracy target.", ""]
     met = sum(meets_target(c, r["ours"]) for c, r in cells)
     held = sum(c["holds"] for c in claims)
-    lines += [f"**{met} of {len(cells)} cells within their target; {held} of {len(claims)} claims hold.**", ""]
+    summary = f"{met} of {len(cells)} cells within their target; {held} of {len(claims)} claims hold"
+    lines += [f"**{summary}.**", ""]
     table = None
     for c, r in cells:
         if r["table"] != table:
@@ -186,6 +188,7 @@ def write_report(S: dict, out: Path, run_wall: float, figures: bool = True) -> N
         lines += ["", "## Figures", ""] + [f"![{p.stem}](figures/{p.name})"
                                             for p in sorted((out / "figures").glob("*.png"))]
     (out / "report.md").write_text("\n".join(lines) + "\n")
+    return summary
 
 
 def _one_case(a) -> int:

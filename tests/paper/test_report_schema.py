@@ -1,7 +1,10 @@
 """`flapcosim report paper` on a subset of its cases, shortened: the files and their schemas."""
 
+import contextlib
+import io
 import json
 import math
+import re
 
 import pytest
 
@@ -15,8 +18,11 @@ UNITS = ("(mm)", "(deg)", "(deg/s)", "(deg/s2)", "(%)")
 def report(tmp_path_factory, project_fmu):
     project_fmu("EMA"), project_fmu("Linkage")
     out = tmp_path_factory.mktemp("report")
-    assert main(["report", "paper", "--cases", SUBSET, "--stop-time", "0.6", "--workers", "1",
-                 "--out", str(out)]) == 0
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(["report", "paper", "--cases", SUBSET, "--stop-time", "0.6", "--workers", "1",
+                     "--out", str(out)]) == 0
+    (out / "stdout.txt").write_text(printed.getvalue())
     return out
 
 
@@ -44,6 +50,15 @@ def test_markdown_and_figures(report):
     assert "## Table 8" in md and "| exp |" in md and "## Qualitative claims" in md
     assert (report / "figures" / "fig22_flexible_omega.png").stat().st_size > 10_000
     assert (report / "runs" / "s54_ema_j1" / "timeseries.csv").is_file()
+
+
+def test_the_last_line_printed_is_the_reports_summary(report):
+    summary = re.search(r"\*\*(\d+ of 17 cells within their target; \d+ of 2 claims hold)\.\*\*",
+                        (report / "report.md").read_text())
+    assert summary
+    last = (report / "stdout.txt").read_text().strip().splitlines()[-1]
+    # the four cases and the two ideals they are compared with
+    assert re.fullmatch(rf"report in {re.escape(str(report))}: 6 cases, [\d.]+ s wall; {summary.group(1)}", last)
 
 
 def test_unknown_case_is_bad_input(capsys):
