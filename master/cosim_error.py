@@ -76,14 +76,15 @@ def _deviation(run, ref, last):
     return {k: float(v) for k, v in out.items()}
 
 
-def run_study(out: Path, workers=None) -> int:
+def run_study(out: Path, workers=None, steps=STEPS) -> list[dict]:
+    """Run the study, write DIR/cosim_error.json, DIR/report.md and DIR/figures; return the records."""
     from .pool import JobFailed, run_jobs
     from . import project_fmus
 
     out.mkdir(parents=True, exist_ok=True)
     for ident in ("EMA", "Linkage"):
         project_fmus.ensure(ident)
-    specs = [("mono", 1e-8), ("mono", 1e-9)] + [("cosim", a, e, h) for a, e in SCHEMES for h in STEPS]
+    specs = [("mono", 1e-8), ("mono", 1e-9)] + [("cosim", a, e, h) for a, e in SCHEMES for h in steps]
     t0 = time.perf_counter()
     results = {}
     for i, r in run_jobs(_job, specs, workers):
@@ -113,7 +114,28 @@ def run_study(out: Path, workers=None) -> int:
     print(f"cosim-error report in {out}: default ({DEFAULT[0]}, extrapolation {DEFAULT[1]}, h = {DEFAULT[2]:g} s): "
           f"shaft angle peak {100 * d['theta_peak']:.3f} % (waveform {100 * d['theta_wave']:.3f} %), "
           f"alpha peak {100 * d['alpha_peak']:.3f} % from the monolithic result")
-    return 0
+    return records
+
+
+def summary_lines(records, link: str) -> list[str]:
+    """The paper report's section: every scheme at the default step, and where the whole study is."""
+    h = DEFAULT[2]
+    lines = [f"Deviation of the co-simulation from the monolithic reference (the same equations in one process, "
+             f"rtol 1e-8) on `{CASE}` at h = {h:g} s; the whole study (1e-3 … 1e-5 s) with its plot: "
+             f"[{link}/report.md]({link}/report.md).  Targets at the default: shaft angle "
+             f"{100 * TARGETS['theta']:g} %, α peak {100 * TARGETS['alpha']:g} %.", "",
+             "| algorithm | extrapolation | θ peak | θ waveform | α peak | α RMS index |", "|---|---|---|---|---|---|"]
+    for r in records:
+        if r["step"] != h:
+            continue
+        name = f"{r['algorithm']}{' (default)' if (r['algorithm'], r['extrapolation']) == DEFAULT[:2] else ''}"
+        if not r["ok"]:
+            lines.append(f"| {name} | {r['extrapolation']} | failed: {r['message']} | | | |")
+        else:
+            lines.append(f"| {name} | {r['extrapolation']} | {_pct(r['theta_peak'])} | {_pct(r['theta_wave'])} | "
+                         f"{_pct(r['alpha_peak'])} | {_pct(r['alpha_rms'])} |")
+    lines += ["", f"![co-simulation error]({link}/figures/cosim_error.png)"]
+    return lines
 
 
 def _plot(records, folder: Path):

@@ -1,6 +1,7 @@
 """`flapcosim report`: reproduce [A24]'s results and write a report.
 
-    flapcosim report paper [--out DIR] [--workers N]      every case of scenarios/paper
+    flapcosim report paper [--out DIR] [--workers N]      every case of scenarios/paper, and the
+                                                          co-simulation error study (DIR/cosim-error)
     flapcosim report paper --case table4-2hz               one case (+ its ideals), headline numbers
     flapcosim report cosim-error [--out DIR] [--workers N] co-simulation vs monolithic reference
 
@@ -29,6 +30,8 @@ def add_arguments(p) -> None:
     p.add_argument("--cases", help="paper: a comma-separated subset of the cases (the report covers what they allow)")
     p.add_argument("--stop-time", type=float, help="paper: override every case's stop time (quick checks only)")
     p.add_argument("--no-figures", action="store_true", help="paper: skip the figures")
+    p.add_argument("--no-cosim-error", action="store_true",
+                   help="paper: skip the co-simulation error study (it runs with every full report, into DIR/cosim-error)")
 
 
 def run(a) -> int:
@@ -37,7 +40,8 @@ def run(a) -> int:
     if a.which == "cosim-error":
         from .cosim_error import run_study
 
-        return run_study(Path(a.out or "results/report-cosim-error"), a.workers)
+        run_study(Path(a.out or "results/report-cosim-error"), a.workers)
+        return 0
     return _paper(a)
 
 
@@ -134,13 +138,21 @@ def _paper(a) -> int:
     names = sorted(_needed(cases), key=_cost, reverse=True)  # the slowest first: the pool ends sooner
     print(f"flapcosim report paper: {len(names)} cases on {a.workers or 'all'} workers", file=sys.stderr)
     S = run_cases(names, out, a.workers, a.stop_time)
+    cosim = None
+    if not (a.cases or a.stop_time is not None or a.no_cosim_error):  # a full report says what coupling costs
+        from .cosim_error import run_study
+
+        cosim = run_study(out / COSIM_FOLDER, a.workers)
     run_wall = time.perf_counter() - t0
-    summary = write_report(S, out, run_wall, figures=not a.no_figures)
+    summary = write_report(S, out, run_wall, figures=not a.no_figures, cosim=cosim)
     print(f"report in {out}: {len(S)} cases, {time.perf_counter() - t0:.1f} s wall; {summary}")
     return 0
 
 
-def write_report(S: dict, out: Path, run_wall: float, figures: bool = True) -> str:
+COSIM_FOLDER = "cosim-error"
+
+
+def write_report(S: dict, out: Path, run_wall: float, figures: bool = True, cosim: list | None = None) -> str:
     """Write DIR/report.md, the JSON files and the figures; return the one-line summary."""
     from . import paper_claims
     from .paper_data import meets_target, target
@@ -154,7 +166,8 @@ def write_report(S: dict, out: Path, run_wall: float, figures: bool = True) -> s
 
         make_figures(S, out / "figures")
     lines = ["# [A24] results reproduced by flapcosim", "",
-             f"{len(S)} cases, run in {run_wall:.1f} s wall.  Definitions: `flapcosim.paper_cases` and "
+             f"{len(S)} cases{'' if cosim is None else ' and the co-simulation error study'}, run in "
+             f"{run_wall:.1f} s wall.  Definitions: `flapcosim.paper_cases` and "
              "docs/paper-results.md; `paper` is the paper's simulated value, `exp` its experimental value, "
              "`target` the issue's accuracy target.", ""]
     met = sum(meets_target(c, r["ours"]) for c, r in cells)
@@ -180,8 +193,14 @@ def write_report(S: dict, out: Path, run_wall: float, figures: bool = True) -> s
               "| case | 1 ms (metric) | instantaneous | 2 ms | 5 ms |", "|---|---|---|---|---|"]
     lines += [f"| {n} | {s.alpha_peak():.5g} | {s.alpha_peak_inst():.5g} | {s.alpha_peak_over(2e-3):.5g} | "
               f"{s.alpha_peak_over(5e-3):.5g} |" for n, s in sorted(S.items())]
-    lines += ["", "The co-simulation's own error against the monolithic reference: `flapcosim report cosim-error` "
-              "(docs/paper-results.md)."]
+    lines += ["", "## Co-simulation error", ""]
+    if cosim is None:
+        lines += ["Not run with this report (a subset, a shortened run or --no-cosim-error): "
+                  "`flapcosim report cosim-error` (docs/paper-results.md)."]
+    else:
+        from .cosim_error import summary_lines
+
+        lines += summary_lines(cosim, COSIM_FOLDER)
     lines += ["", "## Wall time per case", "", "| case | wall (s) |", "|---|---|"]
     lines += [f"| {n} | {s.wall_time:.2f} |" for n, s in sorted(S.items())]
     if figures:
