@@ -10,7 +10,7 @@ import pickle
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 
-from flap_ema.kernel import Y_NAMES
+from flap_ema.kernel import K_SUBSTEPS, Y_NAMES
 from flap_ema.model import EmaModel
 from flap_ema.parameters import PARAMETERS
 from flap_ema.parameters import UNITS as PARAMETER_UNITS
@@ -68,10 +68,19 @@ class EMA(Fmi2Slave):
             self.register_variable(
                 Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous, description=desc,
                      getter=self._input_getter(name), setter=self._input_setter(name)), nested=False)
+        self._out_index = {}  # value reference -> index into the model's output vector
         for i, name in enumerate(Y_NAMES):
+            var = Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                       description=OUTPUTS[name][1], getter=self._output_getter(i))
+            self.register_variable(var, nested=False)
+            self._out_index[var.value_reference] = i
+        self._in_name = {v.value_reference: v.name for v in self.vars.values() if v.name in self.inputs}
+        # the integrator's effort, for benchmarks (locals: no other tool needs to look at them)
+        for name, desc, scale in (("solver.steps", "RK4 substeps taken", 1),
+                                  ("solver.evaluations", "right-hand-side evaluations", 4)):
             self.register_variable(
-                Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                     description=OUTPUTS[name][1], getter=self._output_getter(i)), nested=False)
+                Integer(name, causality=Fmi2Causality.local, variability=Fmi2Variability.discrete,
+                        description=desc, getter=self._substeps_getter(scale)), nested=False)
 
     # getters/setters bound by name (closures: the names contain dots)
     def _param_getter(self, name):
@@ -93,8 +102,27 @@ class EMA(Fmi2Slave):
             self.inputs[name] = float(value)
         return setter
 
+    def _substeps_getter(self, scale):
+        return lambda: 0 if self.model.k is None else scale * int(self.model.k[K_SUBSTEPS])
+
     def _output_getter(self, i):
         return lambda: float(self.model.y[i])
+
+    # the hot path: one call per port instead of a getter / setter call per variable
+    def get_real(self, vrs):
+        index = self._out_index
+        if all(vr in index for vr in vrs):
+            y = self.model.y.tolist()
+            return [y[index[vr]] for vr in vrs]
+        return super().get_real(vrs)
+
+    def set_real(self, vrs, values):
+        names = self._in_name
+        if all(vr in names for vr in vrs):
+            for vr, value in zip(vrs, values):
+                self.inputs[names[vr]] = float(value)
+        else:
+            super().set_real(vrs, values)
 
     def setup_experiment(self, start_time, stop_time, tolerance):
         self.t0 = float(start_time)

@@ -28,7 +28,8 @@ DISCRETE_NAMES = ("int_position", "int_speed", "int_d", "int_q", "speed_ref", "i
                   "duty_a", "duty_b", "duty_c", "t0")
 # counters k
 K_SAMPLE = 0
-NK = 1
+K_SUBSTEPS = 1  # RK4 substeps taken (a counter for benchmarks; 4 evaluations each)
+NK = 2
 # outputs y
 Y_NAMES = ("nut_velocity", "nut_position", "motor_speed", "motor_angle", "i_d", "i_q", "u_d", "u_q",
            "motor_torque", "prsm_force", "anchorage_deflection")
@@ -149,6 +150,7 @@ def advance(x, d, k, t, t_end, cmd, rod_pos, rod_force, p, mode, y):
             if n < 1:
                 n = 1
             h = span / n
+            k[K_SUBSTEPS] += n
             for i in range(n):
                 if mode == 1:
                     ta = t + i * h - t0

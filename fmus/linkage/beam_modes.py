@@ -21,7 +21,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import eigh
 
 
 @dataclass(frozen=True)
@@ -79,17 +78,22 @@ def reduce_beam(length, mass, modulus, diameter, n_elements, n_modes) -> Reduced
     Mii = M[np.ix_(i, i)]
     psi = -np.linalg.solve(Kii, Kib)  # constraint modes, interior part
     k = int(n_modes)
-    w2, phi = eigh(Kii, Mii, subset_by_index=[0, max(k, 1) - 1])
-    phi = phi[:, :k]
-    w2 = w2[:k]
-    T = np.zeros((ndof, 4 + k))
+    if k > 0:
+        from scipy.linalg import eigh  # only a flexible rod needs modes (and scipy's 0.1 s import)
+
+        w2, phi = eigh(Kii, Mii, subset_by_index=[0, k - 1])
+    else:
+        # no mode: one zero column keeps the products below, and so the rounding of the
+        # constraint-mode block, exactly as they are with one mode
+        w2, phi = np.zeros(0), np.zeros((len(i), 1))
+    T = np.zeros((ndof, 4 + phi.shape[1]))
     T[b, np.arange(4)] = 1.0
     T[np.ix_(i, range(4))] = psi
-    T[np.ix_(i, range(4, 4 + k))] = phi
+    T[np.ix_(i, range(4, 4 + phi.shape[1]))] = phi
     Mr = T.T @ M @ T
     Kr = T.T @ K @ T
     # each mode's sign: positive mid-span transverse deflection (reproducible output)
-    full = T[:, 4:]
+    full = T[:, 4:4 + k]
     for j in range(k):
         mid = 3 * (ne // 2) + 1
         if full[mid, j] < 0 or (abs(full[mid, j]) < 1e-12 and full[1 + 3, j] < 0):
@@ -102,7 +106,7 @@ def reduce_beam(length, mass, modulus, diameter, n_elements, n_modes) -> Reduced
         length=length,
         mass=mass,
         m_bb=Mr[:4, :4].copy(),
-        c_b=Mr[:4, 4:].copy(),
+        c_b=Mr[:4, 4:4 + k].copy(),
         omega=np.sqrt(np.maximum(w2, 0.0)),
         slope=slope,
         k_axial=float(Kr[0, 0]),

@@ -45,7 +45,8 @@ G_CL1 = 22  # 22..25 clearances J1..J4
 G_RB, G_LB, G_ESTAR, G_CR, G_NEXP, G_FLOOR, G_CF, G_V0, G_V1, G_MODEL = range(26, 36)
 G_FLEX, G_KAX, G_CAX, G_ZETA, G_BAUM, G_MAA, G_MAB, G_MBB, G_ONSET = range(36, 45)
 G_GX, G_GY, G_MH, G_DH = range(45, 49)  # gravity vector in the mechanism frame; EMA housing mass, BH1->CG
-G_SIZE = 49
+G_STIFF = 49  # 1: the integrator may switch to its stiff method (integrator.py)
+G_SIZE = 50
 
 # --- layout of the aux output array ---
 AUX_PER_JOINT = 6  # delta, eccentricity, |F|, Fx, Fy (force on the journal), delta_dot
@@ -62,8 +63,8 @@ def _cross(ax, ay, bx, by):
 
 
 @njit(cache=True)
-def _chol_solve(A, b, nb):
-    """Solve the SPD system A x = b (size nb) in place of a copy (small dense Cholesky)."""
+def _chol_factor(A, nb):
+    """Lower Cholesky factor of the small SPD matrix A (size nb)."""
     L = np.zeros((nb, nb))
     for i in range(nb):
         for j in range(i + 1):
@@ -74,7 +75,12 @@ def _chol_solve(A, b, nb):
                 L[i, i] = math.sqrt(s)
             else:
                 L[i, j] = s / L[j, j]
-    x = b.copy()
+    return L
+
+
+@njit(cache=True)
+def _chol_apply(L, x, nb):
+    """Solve L L^T x = b in place (x holds b on entry)."""
     for i in range(nb):
         s = x[i]
         for k in range(i):
@@ -85,7 +91,6 @@ def _chol_solve(A, b, nb):
         for k in range(i + 1, nb):
             s -= L[k, i] * x[k]
         x[i] = s / L[i, i]
-    return x
 
 
 @njit(cache=True)
@@ -117,16 +122,15 @@ def _gauss_solve(A, b, m):
 
 
 @njit(cache=True)
-def _mass_solve(diag, Mr, nr, rhs, n):
-    """M^-1 rhs: diagonal entries (NaN inside the rod block) and the dense rod block Mr."""
-    out = np.empty(n)
+def _mass_solve(diag, Lr, nr, rhs, n, out):
+    """out = M^-1 rhs: diagonal entries (NaN inside the rod block) and the rod block's Cholesky factor Lr."""
     for i in range(n):
         if i < XA or i >= XA + nr:
             out[i] = rhs[i] / diag[i]
-    xr = _chol_solve(Mr, rhs[XA:XA + nr].copy(), nr)
-    for i in range(nr):
-        out[XA + i] = xr[i]
-    return out
+        else:
+            out[i] = rhs[i]
+    xr = out[XA:XA + nr]
+    _chol_apply(Lr, xr, nr)
 
 
 @njit(cache=True)
@@ -366,15 +370,15 @@ def evaluate(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux):
         phi_v[m] = 0.5 * (ell * ell - G[G_L] * G[G_L])
         m += 1
 
-    a0 = _mass_solve(diag, Mr, nr, Q, n)
+    Lr = _chol_factor(Mr, nr)  # once per evaluation: M is solved for Q and every constraint row
+    a0 = np.empty(n)
+    _mass_solve(diag, Lr, nr, Q, n, a0)
     acc = a0
     if m > 0:
         wb = G[G_BAUM]
-        MinvJt = np.empty((n, m))
+        MinvJt = np.empty((m, n))  # row r: M^-1 J_r^T
         for r in range(m):
-            col = _mass_solve(diag, Mr, nr, J[r].copy(), n)
-            for i in range(n):
-                MinvJt[i, r] = col[i]
+            _mass_solve(diag, Lr, nr, J[r], n, MinvJt[r])
         A = np.zeros((m, m))
         rhs = np.zeros(m)
         for r in range(m):
@@ -387,14 +391,14 @@ def evaluate(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux):
             for cidx in range(m):
                 sacc = 0.0
                 for i in range(n):
-                    sacc += J[r, i] * MinvJt[i, cidx]
+                    sacc += J[r, i] * MinvJt[cidx, i]
                 A[r, cidx] = sacc
         lam = _gauss_solve(A, rhs, m)
         acc = a0.copy()
         for i in range(n):
             sacc = 0.0
             for r in range(m):
-                sacc += MinvJt[i, r] * lam[r]
+                sacc += MinvJt[r, i] * lam[r]
             acc[i] += sacc
         # joint reactions (force on the journal) for the aux output
         r = 0
@@ -415,3 +419,24 @@ def evaluate(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux):
     aux[AUX_THDD] = acc[TH]
     aux[AUX_FDRIVE] = fdrive
     return dy
+
+
+N_OUTPUTS = 17  # model.OUTPUT_NAMES, in that order
+
+
+@njit(cache=True)
+def output_vector(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux, out):
+    """The FMU outputs at state y and inputs u (model.OUTPUT_NAMES order) into out; fills aux."""
+    k = om.shape[0]
+    n = 10 + k
+    evaluate(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux)
+    out[0] = y[S]
+    out[1] = aux[AUX_FDRIVE]
+    out[2] = y[9 + k] - G[G_TH0]
+    out[3] = y[n + 9 + k]
+    out[4] = aux[AUX_THDD]
+    for j in range(4):
+        b = j * AUX_PER_JOINT
+        out[5 + 3 * j] = max(aux[b], 0.0)
+        out[6 + 3 * j] = aux[b + 2]
+        out[7 + 3 * j] = aux[b + 1]

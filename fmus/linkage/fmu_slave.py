@@ -5,6 +5,7 @@ import pickle
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 
+from flap_linkage.integrator import ST_EVALS, ST_ONSETS, ST_REJECTS, ST_STEPS, ST_STIFF_STEPS
 from flap_linkage.model import OUTPUT_NAMES, LinkageModel
 from flap_linkage.parameters import TABLE
 
@@ -62,13 +63,24 @@ class Linkage(Fmi2Slave):
                      description=desc, getter=self._in_getter(name), setter=self._in_setter(name)),
                 nested=False,
             )
-        for name in OUTPUT_NAMES:
+        self._out_index = {}  # value reference -> position in OUTPUT_NAMES
+        for i, name in enumerate(OUTPUT_NAMES):
             desc = _OUTPUT_DESCRIPTIONS.get(name, name.replace(".", " ").replace("_", " "))
+            var = Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                       description=desc, getter=self._out_getter(i))
+            self.register_variable(var, nested=False)
+            self._out_index[var.value_reference] = i
+        self._in_name = {v.value_reference: v.name for v in self.vars.values() if v.name in self._u}
+        # the integrator's effort, for benchmarks (locals: no other tool needs to look at them)
+        for name, desc, index in (("solver.steps", "internal steps accepted", ST_STEPS),
+                                  ("solver.rejected", "internal steps rejected", ST_REJECTS),
+                                  ("solver.onsets", "contact onsets located", ST_ONSETS),
+                                  ("solver.evaluations", "right-hand-side evaluations", ST_EVALS),
+                                  ("solver.stiff_steps", "steps taken by the stiff (Rosenbrock) method",
+                                   ST_STIFF_STEPS)):
             self.register_variable(
-                Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                     description=desc, getter=self._out_getter(name)),
-                nested=False,
-            )
+                Integer(name, causality=Fmi2Causality.local, variability=Fmi2Variability.discrete,
+                        description=desc, getter=self._stat_getter(index)), nested=False)
 
     # --- variable access ---------------------------------------------------------
     def _par_getter(self, name):
@@ -80,6 +92,9 @@ class Linkage(Fmi2Slave):
             self._model = None
         return setter
 
+    def _stat_getter(self, index):
+        return lambda: int(self._model.stats[index]) if self._model is not None else 0
+
     def _in_getter(self, name):
         return lambda: self._u[name]
 
@@ -88,8 +103,28 @@ class Linkage(Fmi2Slave):
             self._u[name] = float(value)
         return setter
 
-    def _out_getter(self, name):
-        return lambda: self._ensure_model().outputs(self._u["nut_velocity"], self._u["load_torque"])[name]
+    def _out_getter(self, i):
+        return lambda: self._output_values()[i]
+
+    def _output_values(self):
+        return self._ensure_model().output_values(self._u["nut_velocity"], self._u["load_torque"])
+
+    # the hot path: a master reads and writes several values per step; one call evaluates the
+    # outputs once instead of once per variable (pythonfmu's get_real calls a getter per variable)
+    def get_real(self, vrs):
+        index = self._out_index
+        if all(vr in index for vr in vrs):
+            values = self._output_values()
+            return [values[index[vr]] for vr in vrs]
+        return super().get_real(vrs)
+
+    def set_real(self, vrs, values):
+        names = self._in_name
+        if all(vr in names for vr in vrs):
+            for vr, value in zip(vrs, values):
+                self._u[names[vr]] = float(value)
+        else:
+            super().set_real(vrs, values)
 
     def _ensure_model(self):
         if self._model is None:

@@ -11,6 +11,21 @@ hysteresis damping of the contact laws).  They change only between accepted step
  * separation: a flagged joint whose penetration is <= 0 at the end of a step is
    unflagged (the force is continuous there: it goes to zero with delta^n).
 Inputs are held constant over a call (zero-order hold over the communication step).
+
+Stiffness.  A loaded joint in persistent contact is stiff: the hysteresis damping of the contact
+laws grows with the force over the latched onset speed, and an explicit method is then held to
+steps of about 1e-6 s by stability alone, whatever the tolerance.  The integrator therefore
+switches, like LSODA, between Dormand-Prince and the L-stable, stiffly accurate Rosenbrock
+method ROS34PW2 (Rang & Angermann 2005; order 3, embedded 2) with a finite-difference Jacobian:
+ * DP5 -> Rosenbrock when Hairer's stiffness test (h |lambda| > 3.25, estimated from the last
+   two stages of each accepted step) holds, at steps below STIFF_FRACTION of the largest step,
+   on STIFF_STEPS accepted steps in a row;
+ * Rosenbrock -> DP5 when a contact starts or ends (an impact is what DP5 resolves best), or
+   when DP5's stable step (3.3 over the Jacobian's spectral radius, by power iteration) is
+   twice that fraction again.
+The same onset location and latches serve both methods.  A run that never turns stiff is
+integrated exactly as by DP5 alone.  The method and the stiffness counters are discrete
+states (`mode`), saved with the rest.
 """
 
 from __future__ import annotations
@@ -20,7 +35,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .dynamics import AUX_PER_JOINT, AUX_SIZE, G_CL1, G_FLOOR, G_ONSET, evaluate
+from .dynamics import AUX_PER_JOINT, AUX_SIZE, G_CL1, G_FLOOR, G_ONSET, G_STIFF, evaluate
 
 # Dormand-Prince 5(4) tableau
 A21 = 1 / 5
@@ -33,8 +48,29 @@ E1, E3, E4, E5, E6, E7 = (
     71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40,
 )
 
-ST_STEPS, ST_REJECTS, ST_ONSETS, ST_EVALS, ST_RETRIES = 0, 1, 2, 3, 4
-STATS_SIZE = 5
+ST_STEPS, ST_REJECTS, ST_ONSETS, ST_EVALS, ST_RETRIES, ST_STIFF_STEPS, ST_JACOBIANS = 0, 1, 2, 3, 4, 5, 6
+STATS_SIZE = 7
+
+# ROS34PW2: stage increments k_i solve (I - h g J) k_i = h f(y + sum_j a_ij k_j) + h J sum_j g_ij k_j
+RG = 0.435866521508459
+RA21 = 0.87173304301691801
+RA31, RA32 = 0.84457060015369423, -0.11299064236484185
+RA43 = 1.0  # RA41 = RA42 = 0
+RG21 = -0.87173304301691801
+RG31, RG32 = -0.90338057013044082, 0.054180672388095326
+RG41, RG42, RG43 = 0.24212380706095346, -1.2232505839045147, 0.54526025533510214
+RB1, RB2, RB3, RB4 = 0.24212380706095346, -1.2232505839045147, 1.5452602553351020, 0.435866521508459
+# b - b_hat: the embedded second-order solution's difference
+RE1, RE2, RE3, RE4 = (0.24212380706095346 - 0.37810903145819369, -1.2232505839045147 + 0.096042292212423178,
+                      1.5452602553351020 - 0.5, 0.435866521508459 - 0.2179332607542295)
+
+# mode: [method (0 DP5, 1 Rosenbrock), stiff steps in a row, non-stiff steps in a row]
+MODE_SIZE = 3
+STIFF_STEPS = 15  # Hairer's DOPRI5: 15 stiff steps in a row make a problem stiff ...
+NONSTIFF_STEPS = 6  # ... and 6 non-stiff ones clear the count
+# A Rosenbrock step costs a Jacobian (N evaluations) per communication step and 4 evaluations, a
+# DP5 step 6: DP5 held by stability to steps below this fraction of max_step is the dearer one
+STIFF_FRACTION = 0.2
 
 
 # --- step control shared with the monolithic reference (flapcosim.monolithic), which runs the
@@ -107,16 +143,190 @@ def next_step(h, h_prop, err, clipped):
 
 
 @njit(cache=True)
-def advance(t, t_end, y, h, flags, vd0, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats, aux):
+def _rms_norm(e, y, ynew, atol, rtol):
+    """RMS of e over the tolerances (1e10 when not finite)."""
+    N = y.shape[0]
+    err = 0.0
+    for i in range(N):
+        sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
+        r = e[i] / sc
+        err += r * r
+    err = math.sqrt(err / N)
+    if not math.isfinite(err):
+        err = 1e10
+    return err
+
+
+@njit(cache=True)
+def _lu_factor(A, piv):
+    """LU with partial pivoting in place (piv: row order)."""
+    n = A.shape[0]
+    for i in range(n):
+        piv[i] = i
+    for c in range(n):
+        p = c
+        for r in range(c + 1, n):
+            if abs(A[r, c]) > abs(A[p, c]):
+                p = r
+        if p != c:
+            for k in range(n):
+                A[c, k], A[p, k] = A[p, k], A[c, k]
+            piv[c], piv[p] = piv[p], piv[c]
+        if A[c, c] != 0.0:
+            for r in range(c + 1, n):
+                f = A[r, c] / A[c, c]
+                A[r, c] = f
+                if f != 0.0:
+                    for k in range(c + 1, n):
+                        A[r, k] -= f * A[c, k]
+
+
+@njit(cache=True)
+def _lu_solve(LU, piv, b, x):
+    n = LU.shape[0]
+    for i in range(n):
+        s = b[piv[i]]
+        for k in range(i):
+            s -= LU[i, k] * x[k]
+        x[i] = s
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= LU[i, k] * x[k]
+        x[i] = s / LU[i, i]
+
+
+@njit(cache=True)
+def next_step_order3(h, h_prop, err, clipped):
+    """next_step for the Rosenbrock method, whose embedded solution is of order 2."""
+    fac = 5.0 if err < 1e-10 else min(5.0, max(0.2, 0.9 * err ** (-1.0 / 3.0)))
+    if clipped:
+        return max(h_prop, h * fac) if fac >= 1.0 else min(h_prop, h * fac)
+    return h * fac
+
+
+@njit(cache=True)
+def _jacobian(y, f0, u_nut, u_load, G, cb, om, sl, flags, vd0, Jm, aux_tmp):
+    """Forward-difference Jacobian of evaluate at y (f0 = f(y)) into Jm; contact latches held."""
+    N = y.shape[0]
+    yp = y.copy()
+    for j in range(N):
+        # sqrt(eps) relative, at least 1.5e-10 (m, rad, m/s): far below the clearances' micrometres
+        d = 1.5e-8 * max(abs(y[j]), 1e-2)
+        yp[j] = y[j] + d
+        fp = evaluate(yp, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp)
+        yp[j] = y[j]
+        for i in range(N):
+            Jm[i, j] = (fp[i] - f0[i]) / d
+
+
+@njit(cache=True)
+def _spectral_radius(Jm):
+    """|lambda|max of Jm by power iteration (geometric mean of the growth over the iterations)."""
+    N = Jm.shape[0]
+    v = np.ones(N) / math.sqrt(N)
+    w = np.empty(N)
+    logsum = 0.0
+    iters = 12
+    for _ in range(iters):
+        nrm = 0.0
+        for i in range(N):
+            s = 0.0
+            for j in range(N):
+                s += Jm[i, j] * v[j]
+            w[i] = s
+            nrm += s * s
+        nrm = math.sqrt(nrm)
+        if nrm == 0.0 or not math.isfinite(nrm):
+            return 0.0 if nrm == 0.0 else 1e300
+        logsum += math.log(nrm)
+        for i in range(N):
+            v[i] = w[i] / nrm
+    return math.exp(logsum / iters)
+
+
+@njit(cache=True)
+def _ros_step(y, h, f0, Jm, W, piv, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp, ynew, err_vec):
+    """One ROS34PW2 step from y (f0 = f(y), Jm = its Jacobian) into ynew; err_vec = the error estimate.
+
+    Returns False when the iteration matrix is singular."""
+    N = y.shape[0]
+    hg = h * RG
+    for i in range(N):
+        for j in range(N):
+            W[i, j] = -hg * Jm[i, j]
+        W[i, i] += 1.0
+    _lu_factor(W, piv)
+    for i in range(N):
+        if W[i, i] == 0.0:
+            return False
+    k1 = np.empty(N)
+    k2 = np.empty(N)
+    k3 = np.empty(N)
+    k4 = np.empty(N)
+    rhs = np.empty(N)
+    yt = np.empty(N)
+    gk = np.empty(N)
+    # stage 1
+    for i in range(N):
+        rhs[i] = h * f0[i]
+    _lu_solve(W, piv, rhs, k1)
+    # stage 2
+    for i in range(N):
+        yt[i] = y[i] + RA21 * k1[i]
+        gk[i] = RG21 * k1[i]
+    f = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp)
+    for i in range(N):
+        s = 0.0
+        for j in range(N):
+            s += Jm[i, j] * gk[j]
+        rhs[i] = h * (f[i] + s)
+    _lu_solve(W, piv, rhs, k2)
+    # stage 3
+    for i in range(N):
+        yt[i] = y[i] + RA31 * k1[i] + RA32 * k2[i]
+        gk[i] = RG31 * k1[i] + RG32 * k2[i]
+    f = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp)
+    for i in range(N):
+        s = 0.0
+        for j in range(N):
+            s += Jm[i, j] * gk[j]
+        rhs[i] = h * (f[i] + s)
+    _lu_solve(W, piv, rhs, k3)
+    # stage 4
+    for i in range(N):
+        yt[i] = y[i] + RA43 * k3[i]
+        gk[i] = RG41 * k1[i] + RG42 * k2[i] + RG43 * k3[i]
+    f = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp)
+    for i in range(N):
+        s = 0.0
+        for j in range(N):
+            s += Jm[i, j] * gk[j]
+        rhs[i] = h * (f[i] + s)
+    _lu_solve(W, piv, rhs, k4)
+    for i in range(N):
+        ynew[i] = y[i] + RB1 * k1[i] + RB2 * k2[i] + RB3 * k3[i] + RB4 * k4[i]
+        err_vec[i] = RE1 * k1[i] + RE2 * k2[i] + RE3 * k3[i] + RE4 * k4[i]
+    return True
+
+
+@njit(cache=True)
+def advance(t, t_end, y, h, flags, vd0, mode, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats, aux):
     """Integrate y from t to t_end in place. Returns (t, next h, ok)."""
     N = y.shape[0]
     aux_new = np.zeros(AUX_SIZE)
+    aux_tmp = np.zeros(AUX_SIZE)
     k1 = evaluate(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux)
     stats[ST_EVALS] += 1
     retries = 0
     hmin = 1e-14 * max(1.0, abs(t_end))
     yt = np.empty(N)
     ynew = np.empty(N)
+    Jm = np.empty((N, N))
+    W = np.empty((N, N))
+    piv = np.empty(N, dtype=np.int64)
+    err_vec = np.empty(N)
+    have_jac = False
     while t < t_end:
         # h is the proposed step; hs the one taken (clipped to hmax and to t_end)
         hs = min(h, hmax)
@@ -127,29 +337,56 @@ def advance(t, t_end, y, h, flags, vd0, u_nut, u_load, G, cb, om, sl, atol, rtol
         clipped = hs < min(h, hmax)
         h_prop = h
         h = hs
-        for i in range(N):
-            yt[i] = y[i] + h * A21 * k1[i]
-        k2 = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
-        for i in range(N):
-            yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
-        k3 = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
-        for i in range(N):
-            yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-        k4 = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
-        for i in range(N):
-            yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-        k5 = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
-        for i in range(N):
-            yt[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
-        k6 = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
-        for i in range(N):
-            ynew[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
-        k7 = evaluate(ynew, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
-        stats[ST_EVALS] += 6
-        err = error_norm(h, k1, k3, k4, k5, k6, k7, y, ynew, atol, rtol)
+        if mode[0] == 1 and not have_jac:  # once per accepted state: retries and rejections reuse it
+            _jacobian(y, k1, u_nut, u_load, G, cb, om, sl, flags, vd0, Jm, aux_tmp)
+            stats[ST_JACOBIANS] += 1
+            stats[ST_EVALS] += N
+            have_jac = True
+            if 3.3 / _spectral_radius(Jm) > 2.0 * STIFF_FRACTION * hmax:  # DP5's stable step is long again
+                mode[0], mode[1], mode[2] = 0, 0, 0
+        stiff_method = mode[0] == 1
+        hlamb = 0.0
+        if stiff_method:
+            if not _ros_step(y, h, k1, Jm, W, piv, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp, ynew,
+                             err_vec):
+                return t, h, False
+            k7 = evaluate(ynew, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
+            stats[ST_EVALS] += 4
+            err = _rms_norm(err_vec, y, ynew, atol, rtol)
+            expo = -1.0 / 3.0  # the embedded solution is of order 2
+        else:
+            for i in range(N):
+                yt[i] = y[i] + h * A21 * k1[i]
+            k2 = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
+            for i in range(N):
+                yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
+            k3 = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
+            for i in range(N):
+                yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
+            k4 = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
+            for i in range(N):
+                yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
+            k5 = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
+            for i in range(N):
+                yt[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
+            k6 = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
+            for i in range(N):
+                ynew[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
+            k7 = evaluate(ynew, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
+            stats[ST_EVALS] += 6
+            err = error_norm(h, k1, k3, k4, k5, k6, k7, y, ynew, atol, rtol)
+            expo = -0.2
+            # Hairer's stiffness test: |lambda| ~ |k7 - k6| / |ynew - yt| (the last two stage points)
+            num = 0.0
+            den = 0.0
+            for i in range(N):
+                num += (k7[i] - k6[i]) ** 2
+                den += (ynew[i] - yt[i]) ** 2
+            if den > 0.0:
+                hlamb = h * math.sqrt(num / den)
         if err > 1.0:
             stats[ST_REJECTS] += 1
-            h = h * max(0.2, 0.9 * err ** -0.2)
+            h = h * max(0.2, 0.9 * err ** expo)
             if h < hmin:
                 return t, h, False
             continue
@@ -174,5 +411,21 @@ def advance(t, t_end, y, h, flags, vd0, u_nut, u_load, G, cb, om, sl, atol, rtol
         else:
             k1 = k7
         stats[ST_STEPS] += 1
-        h = next_step(h, h_prop, err, clipped)
+        have_jac = False
+        if stiff_method:
+            stats[ST_STIFF_STEPS] += 1
+            h = next_step_order3(h, h_prop, err, clipped)
+            if changed:  # an impact or a separation: back to DP5
+                mode[0], mode[1], mode[2] = 0, 0, 0
+        else:
+            h = next_step(h, h_prop, err, clipped)
+            if hlamb > 3.25 and h < STIFF_FRACTION * hmax and G[G_STIFF] > 0.5:
+                mode[2] = 0
+                mode[1] += 1
+                if mode[1] >= STIFF_STEPS:
+                    mode[0], mode[1] = 1, 0
+            else:
+                mode[2] += 1
+                if mode[2] >= NONSTIFF_STEPS:
+                    mode[1] = 0
     return t, h, True

@@ -21,7 +21,7 @@ from . import dynamics as D
 from .beam_modes import reduce_beam
 from .contact_force import effective_modulus
 from .geometry import lever_angle_from_rod, make_geometry, shaft_angle_from_lever
-from .integrator import STATS_SIZE, advance
+from .integrator import MODE_SIZE, STATS_SIZE, advance
 from .parameters import CONTACT_MODELS, resolve
 
 OUTPUT_NAMES = (
@@ -68,12 +68,13 @@ class LinkageModel:
         G[D.G_MODEL] = CONTACT_MODELS[p["contact.model"]]
         G[D.G_BAUM] = p["solver.baumgarte"]
         G[D.G_ONSET] = p["solver.onset_tolerance"]
+        G[D.G_STIFF] = 1.0 if p["solver.stiff_switching"] else 0.0
         grav = float(p["gravity.acceleration"])
         G[D.G_GX], G[D.G_GY] = grav * math.cos(p["gravity.angle"]), grav * math.sin(p["gravity.angle"])
         G[D.G_MH], G[D.G_DH] = p["ema.housing_mass"], p["ema.housing_cg"]
         m_rod, eye = p["aux_rod.mass"], p["aux_rod.eye_mass"]
         beam = reduce_beam(g.rod_len, m_rod, p["aux_rod.modulus"], p["aux_rod.diameter"],
-                           p["aux_rod.elements"], max(k, 1))
+                           p["aux_rod.elements"], k)
         self.beam = beam
         # rigid-motion mass of the two end points: the beam's (isotropic) m_bb plus the eyes
         G[D.G_MAA] = beam.m_bb[1, 1] + eye
@@ -130,8 +131,10 @@ class LinkageModel:
         self.h = min(1e-6, self.hmax)
         self.flags = np.zeros(4, dtype=np.int64)
         self.vd0 = np.full(4, self.p["contact.onset_velocity_floor"])
+        self.mode = np.zeros(MODE_SIZE, dtype=np.int64)  # integration method and stiffness counters
         self.stats = np.zeros(STATS_SIZE, dtype=np.int64)
         self.aux = np.zeros(D.AUX_SIZE)
+        self._out_buf = np.zeros(D.N_OUTPUTS)
         self._out_u = None
 
     # --- stepping ----------------------------------------------------------
@@ -145,11 +148,12 @@ class LinkageModel:
         flags = self.flags.copy()
         vd0 = self.vd0.copy()
         aux = self.aux.copy()
-        t, hn, ok = advance(t0, t_end, y, self.h, flags, vd0, float(nut_velocity), float(load_torque),
+        mode = self.mode.copy()
+        t, hn, ok = advance(t0, t_end, y, self.h, flags, vd0, mode, float(nut_velocity), float(load_torque),
                             self.G, self.cb, self.om, self.sl, self.atol, self.rtol, self.hmax, self.stats, aux)
         if not ok or not np.all(np.isfinite(y)):
             return False
-        self.t, self.y, self.h, self.flags, self.vd0, self.aux = t_end, y, hn, flags, vd0, aux
+        self.t, self.y, self.h, self.flags, self.vd0, self.aux, self.mode = t_end, y, hn, flags, vd0, aux, mode
         self._out_u = None
         return True
 
@@ -160,26 +164,19 @@ class LinkageModel:
                         self.flags if flags is None else flags, self.vd0 if vd0 is None else vd0, aux)
         return dx, aux
 
-    def outputs(self, nut_velocity: float, load_torque: float) -> dict:
+    def output_values(self, nut_velocity: float, load_torque: float) -> list[float]:
+        """The outputs (OUTPUT_NAMES order) at the model's state and these inputs; cached until the
+        state or the inputs change (a master reads them several times per step)."""
         key = (nut_velocity, load_torque)
-        if self._out_u == key:
-            return self._out
-        _, aux = self.derivatives(self.t, self.y, key)
-        n = self.n
-        out = {
-            "rod_position": float(self.y[D.S]),
-            "rod_force": float(aux[D.AUX_FDRIVE]),
-            "shaft_angle": float(self.y[9 + self.k] - self.geom.theta0),
-            "shaft_speed": float(self.y[n + 9 + self.k]),
-            "shaft_acceleration": float(aux[D.AUX_THDD]),
-        }
-        for j in range(4):
-            b = j * D.AUX_PER_JOINT
-            out[f"joint{j + 1}.penetration"] = float(max(aux[b], 0.0))
-            out[f"joint{j + 1}.contact_force"] = float(aux[b + 2])
-            out[f"joint{j + 1}.eccentricity"] = float(aux[b + 1])
-        self._out_u, self._out, self.last_aux = key, out, aux
-        return out
+        if self._out_u != key:
+            self.last_aux = np.zeros(D.AUX_SIZE)
+            D.output_vector(self.y, float(nut_velocity), float(load_torque), self.G, self.cb, self.om, self.sl,
+                            self.flags, self.vd0, self.last_aux, self._out_buf)
+            self._out_u, self._out = key, self._out_buf.tolist()
+        return self._out
+
+    def outputs(self, nut_velocity: float, load_torque: float) -> dict:
+        return dict(zip(OUTPUT_NAMES, self.output_values(nut_velocity, load_torque)))
 
     def energy(self) -> float:
         """Kinetic + elastic + gravitational energy (drive spring, hinge spring, flexible rod; contact
@@ -233,11 +230,11 @@ class LinkageModel:
     def get_state(self) -> dict:
         return {
             "t": self.t, "y": self.y.copy(), "h": self.h, "flags": self.flags.copy(),
-            "vd0": self.vd0.copy(), "stats": self.stats.copy(), "aux": self.aux.copy(),
+            "vd0": self.vd0.copy(), "stats": self.stats.copy(), "aux": self.aux.copy(), "mode": self.mode.copy(),
         }
 
     def set_state(self, state: dict):
         s = copy.deepcopy(state)
         self.t, self.y, self.h = s["t"], s["y"], s["h"]
-        self.flags, self.vd0, self.stats, self.aux = s["flags"], s["vd0"], s["stats"], s["aux"]
+        self.flags, self.vd0, self.stats, self.aux, self.mode = s["flags"], s["vd0"], s["stats"], s["aux"], s["mode"]
         self._out_u = None

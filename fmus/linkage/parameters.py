@@ -85,6 +85,7 @@ TABLE: tuple[Param, ...] = (
     _P("solver.atol_velocity", 1e-5, "m/s", "absolute tolerance on velocities (m/s or rad/s)", "ASSUMED*"),
     _P("solver.max_step", 1e-4, "s", "largest internal step", "ASSUMED*"),
     _P("solver.onset_tolerance", 1e-8, "m", "a contact onset is located to within this penetration", "ASSUMED*"),
+    _P("solver.stiff_switching", True, "", "switch to the L-stable Rosenbrock method where Dormand-Prince is held by stiffness (loaded persistent contact); false: Dormand-Prince throughout", "ASSUMED*"),
     _P("solver.baumgarte", 1000.0, "1/s", "Baumgarte drift-control frequency of the ideal-joint constraints", "ASSUMED*"),
 )
 
