@@ -110,19 +110,20 @@ class EMA(Fmi2Slave):
 
     # the hot path: one call per port instead of a getter / setter call per variable
     def get_real(self, vrs):
-        index = self._out_index
-        if all(vr in index for vr in vrs):
-            y = self.model.y.tolist()
-            return [y[index[vr]] for vr in vrs]
-        return super().get_real(vrs)
+        try:
+            where = [self._out_index[vr] for vr in vrs]
+        except KeyError:  # not only outputs
+            return super().get_real(vrs)
+        values = self.model.y.tolist()
+        return [values[i] for i in where]
 
     def set_real(self, vrs, values):
-        names = self._in_name
-        if all(vr in names for vr in vrs):
-            for vr, value in zip(vrs, values):
-                self.inputs[names[vr]] = float(value)
-        else:
-            super().set_real(vrs, values)
+        try:
+            names = [self._in_name[vr] for vr in vrs]
+        except KeyError:  # not only inputs
+            return super().set_real(vrs, values)
+        for name, value in zip(names, values):
+            self.inputs[name] = float(value)
 
     def setup_experiment(self, start_time, stop_time, tolerance):
         self.t0 = float(start_time)

@@ -112,19 +112,20 @@ class Linkage(Fmi2Slave):
     # the hot path: a master reads and writes several values per step; one call evaluates the
     # outputs once instead of once per variable (pythonfmu's get_real calls a getter per variable)
     def get_real(self, vrs):
-        index = self._out_index
-        if all(vr in index for vr in vrs):
-            values = self._output_values()
-            return [values[index[vr]] for vr in vrs]
-        return super().get_real(vrs)
+        try:
+            where = [self._out_index[vr] for vr in vrs]
+        except KeyError:  # not only outputs
+            return super().get_real(vrs)
+        values = self._output_values()
+        return [values[i] for i in where]
 
     def set_real(self, vrs, values):
-        names = self._in_name
-        if all(vr in names for vr in vrs):
-            for vr, value in zip(vrs, values):
-                self._u[names[vr]] = float(value)
-        else:
-            super().set_real(vrs, values)
+        try:
+            names = [self._in_name[vr] for vr in vrs]
+        except KeyError:  # not only inputs
+            return super().set_real(vrs, values)
+        for name, value in zip(names, values):
+            self._u[name] = float(value)
 
     def _ensure_model(self):
         if self._model is None:

@@ -50,10 +50,10 @@ TABLE: tuple[Param, ...] = (
     _P("aux_rod.diameter", 0.020, "m", "diameter of the solid round auxiliary rod", "ASSUMED (section 2)"),
     _P("aux_rod.elements", 12, "", "beam finite elements before reduction", "ASSUMED*"),
     # --- clearance joints (sheet section 5) ---
-    _P("joint1.clearance", 1e-4, "m", "radial clearance of J1 (actuating rod - aux lever); 0 = ideal revolute", "SRC ([A24] 3.1)"),
-    _P("joint2.clearance", 1e-4, "m", "radial clearance of J2 (aux lever - aux rod); 0 = ideal", "SRC ([A24] 3.1)"),
-    _P("joint3.clearance", 1e-4, "m", "radial clearance of J3 (aux lever - BH2); 0 = ideal", "SRC ([A24] 3.1)"),
-    _P("joint4.clearance", 1e-4, "m", "radial clearance of J4 (aux rod - lever arm); 0 = ideal", "SRC ([A24] 3.1)"),
+    _P("joint1.clearance", 3.95e-5, "m", "radial clearance of J1 (actuating rod - aux lever); 0 = ideal revolute", "DER ([A24] Table 2, the validation rig; the studies of 5.x use 1e-4)"),
+    _P("joint2.clearance", 3.85e-5, "m", "radial clearance of J2 (aux lever - aux rod); 0 = ideal", "DER ([A24] Table 2, the validation rig; the studies of 5.x use 1e-4)"),
+    _P("joint3.clearance", 3.75e-5, "m", "radial clearance of J3 (aux lever - BH2); 0 = ideal", "DER ([A24] Table 2, the validation rig; the studies of 5.x use 1e-4)"),
+    _P("joint4.clearance", 3.85e-5, "m", "radial clearance of J4 (aux rod - lever arm); 0 = ideal", "DER ([A24] Table 2, the validation rig; the studies of 5.x use 1e-4)"),
     _P("contact.bearing_radius", 7.5e-3, "m", "bearing (bush) radius of J1-J4; journal radius = bearing radius - clearance", "SRC ([A24] 3.1)"),
     _P("contact.bearing_length", 0.015, "m", "bearing axial length L", "SRC ([A24] 3.1)"),
     _P("contact.model", "wan2024", "", "normal law: wan2024 (Eq. 1 as reconstructed), hertz, lankarani_nikravesh, flores", "SRC/ASSUMED (sheet 5.2)"),
@@ -75,8 +75,8 @@ TABLE: tuple[Param, ...] = (
     _P("load.constant_torque", 0.0, "N.m", "constant torque on the shaft (positive along the shaft angle)", "ASSUMED"),
     _P("load.hinge_stiffness", 0.0, "N.m/rad", "hinge-moment spring: torque -k*shaft_angle (A24: about 6.1e3 for the 500 N.m tests)", "ASSUMED (A24)"),
     # --- gravity (in the mechanism plane; 0 = none) ---
-    _P("gravity.acceleration", 0.0, "m/s2", "gravitational acceleration in the plane of the mechanism (0: none)", "ASSUMED* (ADAMS models have gravity on by default)"),
-    _P("gravity.angle", -math.pi / 2, "rad", "direction of gravity in the mechanism frame, from +x (BH2 -> shaft axis) counter-clockwise", "ASSUMED*"),
+    _P("gravity.acceleration", 9.80665, "m/s2", "gravitational acceleration in the plane of the mechanism (0: none)", "ASSUMED* (calibrated for the paper's cases, docs/calibration.md; ADAMS models have gravity on by default)"),
+    _P("gravity.angle", math.pi, "rad", "direction of gravity in the mechanism frame, from +x (BH2 -> shaft axis) counter-clockwise (pi: across the EMA axis, the EMA lying horizontally on the rig)", "ASSUMED* (calibrated, docs/calibration.md)"),
     _P("ema.housing_mass", 30.0, "kg", "EMA body mass pivoting on BH1 (its weight only; the axial dynamics are the EMA FMU's)", "ASSUMED* (= the EMA's anchorage.housing_mass)"),
     _P("ema.housing_cg", 0.30, "m", "distance from the BH1 pivot to the EMA body's centre of gravity, along its axis", "ASSUMED*"),
     # --- numerics ---

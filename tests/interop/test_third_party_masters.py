@@ -14,6 +14,7 @@ and end with os._exit.  Findings that shape what is compared (docs/interop.md):
 import json
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,9 @@ RECORD = ["ema.nut_velocity", "ema.nut_position", "ema.motor_speed", "ema.i_q", 
 CONNECTIONS = [["ema.nut_velocity", "linkage.nut_velocity"], ["linkage.rod_position", "ema.rod_position"],
                ["linkage.rod_force", "ema.rod_force"]]
 COMMAND = 0.002  # the scenario's constant position command
+# the scenario's parameters, for the masters driven through their APIs
+PARAMETERS = {f"{inst}.{name}": value for inst, spec in tomllib.loads(SCENARIO.read_text())["fmus"].items()
+              for name, value in spec.get("parameters", {}).items()}
 
 
 def ours(stop, damping=None):
@@ -49,7 +53,7 @@ def run_child(script, spec, tmp_path):
 def api_spec(project_fmu, steps, initial):
     return {"step": 1e-4, "steps": steps, "record": RECORD, "connections": CONNECTIONS,
             "fmus": {"ema": str(project_fmu("EMA")), "linkage": str(project_fmu("Linkage"))},
-            "initial": {"ema.position_command": COMMAND, **initial}}
+            "initial": {"ema.position_command": COMMAND, **PARAMETERS, **initial}}
 
 
 def max_rel(theirs, res, names, n):

@@ -2,8 +2,10 @@
 
 import math
 
-IDEAL = {f"joint{j}.clearance": 0.0 for j in range(1, 5)}
-CLEAR4 = {f"joint{j}.clearance": 1e-4 for j in range(1, 5)}
+# the hand results of these tests are for the mechanism without gravity (the FMU's default has it)
+NO_GRAVITY = {"gravity.acceleration": 0.0}
+IDEAL = {**NO_GRAVITY, **{f"joint{j}.clearance": 0.0 for j in range(1, 5)}}
+CLEAR4 = {**NO_GRAVITY, **{f"joint{j}.clearance": 1e-4 for j in range(1, 5)}}
 W2HZ = 2 * math.pi * 2.0
 V_AMP = W2HZ * 0.01  # velocity amplitude of the 10 mm, 2 Hz sine
 

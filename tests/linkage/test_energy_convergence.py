@@ -8,10 +8,10 @@ import pytest
 from flapcosim.linkage.integrator import ST_ONSETS
 from flapcosim.linkage.model import LinkageModel
 
-from linkage_helpers import IDEAL, V_AMP, run, sine_velocity
+from linkage_helpers import IDEAL, NO_GRAVITY, V_AMP, run, sine_velocity
 
 RATTLE = {  # J1 rattles; hinge spring keeps the linkage oscillating, drive spring holds the rod
-    "joint1.clearance": 1e-4, "joint2.clearance": 0.0, "joint3.clearance": 0.0, "joint4.clearance": 0.0,
+    **NO_GRAVITY, "joint1.clearance": 1e-4, "joint2.clearance": 0.0, "joint3.clearance": 0.0, "joint4.clearance": 0.0,
     "contact.friction_coefficient": 0.0, "drive.damping": 0.0, "load.hinge_stiffness": 6100.0,
     "initial.rod_velocity": 0.05, "solver.rtol": 1e-8, "solver.atol_position": 1e-12,
     "solver.atol_velocity": 1e-8,

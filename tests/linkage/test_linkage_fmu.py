@@ -99,7 +99,7 @@ def test_state_restore_bit_exact_and_into_second_instance(fmu_path):
 
 def test_zoh_drive_rod_force_converges(fmu_path):
     """A ZOH nut velocity gives a physical rod force: no spikes growing as h -> 0, convergence."""
-    ideal = {f"joint{j}.clearance": 0.0 for j in range(1, 5)}
+    ideal = {"gravity.acceleration": 0.0, **{f"joint{j}.clearance": 0.0 for j in range(1, 5)}}
     T = 0.2
     curves = {}
     for h in (1e-3, 5e-4, 2.5e-4, 1.25e-4):
