@@ -429,3 +429,22 @@ def advance(t, t_end, y, h, flags, vd0, mode, u_nut, u_load, G, cb, om, sl, atol
                 if mode[2] >= NONSTIFF_STEPS:
                     mode[1] = 0
     return t, h, True
+
+
+@njit(cache=True)
+def advance_or_keep(t, t_end, y, h, flags, vd0, mode, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats, aux):
+    """advance on copies of the state, committed only if the step succeeds with a finite state
+    (the state is then unchanged by a failure).  Returns (next h, ok)."""
+    yw, fw, vw, mw, aw = y.copy(), flags.copy(), vd0.copy(), mode.copy(), aux.copy()
+    _, hn, ok = advance(t, t_end, yw, h, fw, vw, mw, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats, aw)
+    if ok:
+        for i in range(yw.shape[0]):
+            if not math.isfinite(yw[i]):
+                ok = False
+    if ok:
+        y[:] = yw
+        flags[:] = fw
+        vd0[:] = vw
+        mode[:] = mw
+        aux[:] = aw
+    return hn, ok

@@ -21,7 +21,7 @@ from . import dynamics as D
 from .beam_modes import reduce_beam
 from .contact_force import effective_modulus
 from .geometry import lever_angle_from_rod, make_geometry, shaft_angle_from_lever
-from .integrator import MODE_SIZE, STATS_SIZE, advance
+from .integrator import MODE_SIZE, STATS_SIZE, advance_or_keep
 from .parameters import CONTACT_MODELS, resolve
 
 OUTPUT_NAMES = (
@@ -143,17 +143,12 @@ class LinkageModel:
 
         Returns False on a numerical failure (the state is then unchanged)."""
         t0 = self.t if t_start is None else float(t_start)
-        t_end = t0 + h
-        y = self.y.copy()
-        flags = self.flags.copy()
-        vd0 = self.vd0.copy()
-        aux = self.aux.copy()
-        mode = self.mode.copy()
-        t, hn, ok = advance(t0, t_end, y, self.h, flags, vd0, mode, float(nut_velocity), float(load_torque),
-                            self.G, self.cb, self.om, self.sl, self.atol, self.rtol, self.hmax, self.stats, aux)
-        if not ok or not np.all(np.isfinite(y)):
+        hn, ok = advance_or_keep(t0, t0 + h, self.y, self.h, self.flags, self.vd0, self.mode, float(nut_velocity),
+                                 float(load_torque), self.G, self.cb, self.om, self.sl, self.atol, self.rtol,
+                                 self.hmax, self.stats, self.aux)
+        if not ok:
             return False
-        self.t, self.y, self.h, self.flags, self.vd0, self.aux, self.mode = t_end, y, hn, flags, vd0, aux, mode
+        self.t, self.h = t0 + h, hn
         self._out_u = None
         return True
 
