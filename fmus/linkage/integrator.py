@@ -23,7 +23,9 @@ method ROS34PW2 (Rang & Angermann 2005; order 3, embedded 2) with a finite-diffe
  * Rosenbrock -> DP5 when a contact starts or ends (an impact is what DP5 resolves best), or
    when DP5's stable step (3.3 over the Jacobian's spectral radius, by power iteration) is
    twice that fraction again.
-The same onset location and latches serve both methods.  A run that never turns stiff is
+ROS34PW2 is a W-method (its order holds with an inexact Jacobian): one Jacobian serves JAC_REUSE
+accepted steps, or until a step is rejected.  The same onset location and latches serve both
+methods.  A run that never turns stiff is
 integrated exactly as by DP5 alone.  The method and the stiffness counters are discrete
 states (`mode`), saved with the rest.
 """
@@ -64,8 +66,12 @@ RB1, RB2, RB3, RB4 = 0.24212380706095346, -1.2232505839045147, 1.545260255335102
 RE1, RE2, RE3, RE4 = (0.24212380706095346 - 0.37810903145819369, -1.2232505839045147 + 0.096042292212423178,
                       1.5452602553351020 - 0.5, 0.435866521508459 - 0.2179332607542295)
 
-# mode: [method (0 DP5, 1 Rosenbrock), stiff steps in a row, non-stiff steps in a row]
-MODE_SIZE = 3
+# mode: the method (0 DP5, 1 Rosenbrock), stiff and non-stiff DP5 steps in a row, and the accepted
+# steps since the Jacobian was formed (-1: none)
+M_METHOD, M_STIFF, M_NONSTIFF, M_JAC_AGE = 0, 1, 2, 3
+MODE_SIZE = 4
+# ROS34PW2 is a W-method: it keeps its order with an inexact Jacobian, so one serves several steps
+JAC_REUSE = 8
 STIFF_STEPS = 15  # Hairer's DOPRI5: 15 stiff steps in a row make a problem stiff ...
 NONSTIFF_STEPS = 6  # ... and 6 non-stiff ones clear the count
 # A Rosenbrock step costs a Jacobian (N evaluations) per communication step and 4 evaluations, a
@@ -311,8 +317,9 @@ def _ros_step(y, h, f0, Jm, W, piv, u_nut, u_load, G, cb, om, sl, flags, vd0, au
 
 
 @njit(cache=True)
-def advance(t, t_end, y, h, flags, vd0, mode, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats, aux):
-    """Integrate y from t to t_end in place. Returns (t, next h, ok)."""
+def advance(t, t_end, y, h, flags, vd0, mode, Jm, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats, aux):
+    """Integrate y from t to t_end in place (Jm: the Rosenbrock method's Jacobian, kept between
+    calls while mode[M_JAC_AGE] >= 0). Returns (t, next h, ok)."""
     N = y.shape[0]
     aux_new = np.zeros(AUX_SIZE)
     aux_tmp = np.zeros(AUX_SIZE)
@@ -322,11 +329,9 @@ def advance(t, t_end, y, h, flags, vd0, mode, u_nut, u_load, G, cb, om, sl, atol
     hmin = 1e-14 * max(1.0, abs(t_end))
     yt = np.empty(N)
     ynew = np.empty(N)
-    Jm = np.empty((N, N))
     W = np.empty((N, N))
     piv = np.empty(N, dtype=np.int64)
     err_vec = np.empty(N)
-    have_jac = False
     while t < t_end:
         # h is the proposed step; hs the one taken (clipped to hmax and to t_end)
         hs = min(h, hmax)
@@ -337,14 +342,15 @@ def advance(t, t_end, y, h, flags, vd0, mode, u_nut, u_load, G, cb, om, sl, atol
         clipped = hs < min(h, hmax)
         h_prop = h
         h = hs
-        if mode[0] == 1 and not have_jac:  # once per accepted state: retries and rejections reuse it
+        if mode[M_METHOD] == 1 and (mode[M_JAC_AGE] < 0 or mode[M_JAC_AGE] >= JAC_REUSE):
             _jacobian(y, k1, u_nut, u_load, G, cb, om, sl, flags, vd0, Jm, aux_tmp)
             stats[ST_JACOBIANS] += 1
             stats[ST_EVALS] += N
-            have_jac = True
+            mode[M_JAC_AGE] = 0
             if 3.3 / _spectral_radius(Jm) > 2.0 * STIFF_FRACTION * hmax:  # DP5's stable step is long again
-                mode[0], mode[1], mode[2] = 0, 0, 0
-        stiff_method = mode[0] == 1
+                mode[:] = 0
+                mode[M_JAC_AGE] = -1
+        stiff_method = mode[M_METHOD] == 1
         hlamb = 0.0
         if stiff_method:
             if not _ros_step(y, h, k1, Jm, W, piv, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp, ynew,
@@ -386,6 +392,8 @@ def advance(t, t_end, y, h, flags, vd0, mode, u_nut, u_load, G, cb, om, sl, atol
                 hlamb = h * math.sqrt(num / den)
         if err > 1.0:
             stats[ST_REJECTS] += 1
+            if stiff_method and mode[M_JAC_AGE] > 0:
+                mode[M_JAC_AGE] = JAC_REUSE  # an old Jacobian may be why: a fresh one for the retry
             h = h * max(0.2, 0.9 * err ** expo)
             if h < hmin:
                 return t, h, False
@@ -411,32 +419,34 @@ def advance(t, t_end, y, h, flags, vd0, mode, u_nut, u_load, G, cb, om, sl, atol
         else:
             k1 = k7
         stats[ST_STEPS] += 1
-        have_jac = False
         if stiff_method:
             stats[ST_STIFF_STEPS] += 1
             h = next_step_order3(h, h_prop, err, clipped)
+            mode[M_JAC_AGE] += 1
             if changed:  # an impact or a separation: back to DP5
-                mode[0], mode[1], mode[2] = 0, 0, 0
+                mode[:] = 0
+                mode[M_JAC_AGE] = -1
         else:
             h = next_step(h, h_prop, err, clipped)
             if hlamb > 3.25 and h < STIFF_FRACTION * hmax and G[G_STIFF] > 0.5:
-                mode[2] = 0
-                mode[1] += 1
-                if mode[1] >= STIFF_STEPS:
-                    mode[0], mode[1] = 1, 0
+                mode[M_NONSTIFF] = 0
+                mode[M_STIFF] += 1
+                if mode[M_STIFF] >= STIFF_STEPS:
+                    mode[M_METHOD], mode[M_STIFF], mode[M_JAC_AGE] = 1, 0, -1
             else:
-                mode[2] += 1
-                if mode[2] >= NONSTIFF_STEPS:
-                    mode[1] = 0
+                mode[M_NONSTIFF] += 1
+                if mode[M_NONSTIFF] >= NONSTIFF_STEPS:
+                    mode[M_STIFF] = 0
     return t, h, True
 
 
 @njit(cache=True)
-def advance_or_keep(t, t_end, y, h, flags, vd0, mode, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats, aux):
+def advance_or_keep(t, t_end, y, h, flags, vd0, mode, Jm, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats,
+                    aux):
     """advance on copies of the state, committed only if the step succeeds with a finite state
     (the state is then unchanged by a failure).  Returns (next h, ok)."""
-    yw, fw, vw, mw, aw = y.copy(), flags.copy(), vd0.copy(), mode.copy(), aux.copy()
-    _, hn, ok = advance(t, t_end, yw, h, fw, vw, mw, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats, aw)
+    yw, fw, vw, mw, jw, aw = y.copy(), flags.copy(), vd0.copy(), mode.copy(), Jm.copy(), aux.copy()
+    _, hn, ok = advance(t, t_end, yw, h, fw, vw, mw, jw, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats, aw)
     if ok:
         for i in range(yw.shape[0]):
             if not math.isfinite(yw[i]):
@@ -446,5 +456,6 @@ def advance_or_keep(t, t_end, y, h, flags, vd0, mode, u_nut, u_load, G, cb, om, 
         flags[:] = fw
         vd0[:] = vw
         mode[:] = mw
+        Jm[:, :] = jw
         aux[:] = aw
     return hn, ok

@@ -21,7 +21,7 @@ from . import dynamics as D
 from .beam_modes import reduce_beam
 from .contact_force import effective_modulus
 from .geometry import lever_angle_from_rod, make_geometry, shaft_angle_from_lever
-from .integrator import MODE_SIZE, STATS_SIZE, advance_or_keep
+from .integrator import M_JAC_AGE, MODE_SIZE, STATS_SIZE, advance_or_keep
 from .parameters import CONTACT_MODELS, resolve
 
 OUTPUT_NAMES = (
@@ -132,6 +132,8 @@ class LinkageModel:
         self.flags = np.zeros(4, dtype=np.int64)
         self.vd0 = np.full(4, self.p["contact.onset_velocity_floor"])
         self.mode = np.zeros(MODE_SIZE, dtype=np.int64)  # integration method and stiffness counters
+        self.mode[M_JAC_AGE] = -1
+        self.jac = np.zeros((2 * n + 1, 2 * n + 1))  # the stiff method's Jacobian, kept between steps
         self.stats = np.zeros(STATS_SIZE, dtype=np.int64)
         self.aux = np.zeros(D.AUX_SIZE)
         self._out_buf = np.zeros(D.N_OUTPUTS)
@@ -143,9 +145,9 @@ class LinkageModel:
 
         Returns False on a numerical failure (the state is then unchanged)."""
         t0 = self.t if t_start is None else float(t_start)
-        hn, ok = advance_or_keep(t0, t0 + h, self.y, self.h, self.flags, self.vd0, self.mode, float(nut_velocity),
-                                 float(load_torque), self.G, self.cb, self.om, self.sl, self.atol, self.rtol,
-                                 self.hmax, self.stats, self.aux)
+        hn, ok = advance_or_keep(t0, t0 + h, self.y, self.h, self.flags, self.vd0, self.mode, self.jac,
+                                 float(nut_velocity), float(load_torque), self.G, self.cb, self.om, self.sl,
+                                 self.atol, self.rtol, self.hmax, self.stats, self.aux)
         if not ok:
             return False
         self.t, self.h = t0 + h, hn
@@ -226,10 +228,12 @@ class LinkageModel:
         return {
             "t": self.t, "y": self.y.copy(), "h": self.h, "flags": self.flags.copy(),
             "vd0": self.vd0.copy(), "stats": self.stats.copy(), "aux": self.aux.copy(), "mode": self.mode.copy(),
+            "jac": self.jac.copy(),
         }
 
     def set_state(self, state: dict):
         s = copy.deepcopy(state)
         self.t, self.y, self.h = s["t"], s["y"], s["h"]
         self.flags, self.vd0, self.stats, self.aux, self.mode = s["flags"], s["vd0"], s["stats"], s["aux"], s["mode"]
+        self.jac = s["jac"]
         self._out_u = None
