@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import SimulationError
-from .system import System
+from .system import System, TransformedPort
 
 
 @dataclass
@@ -123,7 +123,12 @@ class Coupling:
                     sampled.append(var.name in sampled_names)
                 else:
                     sigs.append((m + k, x.signal, var.name in sampled_names))
-            port = slaves[s].real_port(vrs, self.U[sl])
+            conns = [x if kind == "conn" else None for kind, x in items]
+            if any(c is not None and c.linear for c in conns):  # U holds outputs' values: transform on writing
+                port = TransformedPort(slaves[s], vrs, self.U[sl], [c.factor if c else 1.0 for c in conns],
+                                       [c.offset if c else 0.0 for c in conns])
+            else:
+                port = slaves[s].real_port(vrs, self.U[sl])
             self.links[s] = _Link(s, port, sl, np.array(slots, int), np.array(src, int),
                                   np.array(before, bool), np.array(sampled, bool), sigs)
             m += len(items)
@@ -211,7 +216,7 @@ class Coupling:
         slaves = self.system.slaves
         for c in self.discrete_conns:
             value = slaves[c.src].get_values(c.src_var.type, [c.src_var.vr])[0]
-            slaves[c.dst].set_value(c.dst_var, value)
+            slaves[c.dst].set_value(c.dst_var, c.apply(value))
         if read_all:
             for s in self.non_ft:
                 self.out_ports[s].read()
@@ -264,7 +269,7 @@ class Coupling:
         """The value a master-set input has at the instant t (for recording)."""
         for c in self.system.connections:
             if c.dst == inst and c.dst_var.name == var_name and c.src_var.type == "Real":
-                return float(self.Y[self.y_index[(c.src, c.src_var.name)]])
+                return float(c.apply(self.Y[self.y_index[(c.src, c.src_var.name)]]))
         for mi in self.system.master_inputs:
             if mi.dst == inst and mi.var.name == var_name:
                 return float(mi.signal(t))

@@ -18,23 +18,11 @@ class _Parser(argparse.ArgumentParser):
         raise InputError(f"{self.prog}: {message}")
 
 
-def _parse_set(items: list[str]) -> list[tuple[str, object]]:
-    from .scenario import parse_value
-
-    out = []
-    for item in items or []:
-        key, eq, value = item.partition("=")
-        if not eq or not key:
-            raise InputError(f"--set {item!r}: expected INSTANCE.VARIABLE=VALUE")
-        out.append((key.strip(), parse_value(value.strip())))
-    return out
-
-
 def cmd_run(a) -> int:
     from .runner import run_scenario, stderr_log
-    from .scenario import load
+    from .scenario import load, parse_set
 
-    sc = load(a.scenario, _parse_set(a.set), a.stop_time, a.step)
+    sc = load(a.scenario, parse_set(a.set), a.stop_time, a.step)
     out = Path(a.out) if a.out else Path("results") / sc.name
     res = run_scenario(sc, out, progress=not a.quiet, log=None if a.quiet else stderr_log)
     if res.ok:
@@ -50,9 +38,9 @@ def cmd_run(a) -> int:
 
 def cmd_check(a) -> int:
     from .runner import check_scenario
-    from .scenario import load
+    from .scenario import load, parse_set
 
-    sc = load(a.scenario, _parse_set(a.set))
+    sc = load(a.scenario, parse_set(a.set), step=a.step)
     system = check_scenario(sc)
     print(f"{sc.file}: ok: {len(system.models)} instances, {len(system.connections)} connections, "
           f"{len(system.master_inputs)} master inputs, {len(system.recorded)} recorded variables")
@@ -107,7 +95,7 @@ MODULE_VERBS = {
     "sweep": ("flapcosim.sweep", "run a parameter sweep on local processes or a Dask cluster"),
     "compare": ("flapcosim.compare", "compare a sweep's or a report's metrics with a stored reference"),
     "report": ("flapcosim.report", "reproduce the paper's results and write a report"),
-    "export-ssp": ("flapcosim.ssp", "export a scenario as an SSP 1.0 package"),
+    "export-ssp": ("flapcosim.ssp_export", "export a scenario as an SSP 1.0 package"),
     "validate": ("flapcosim.validate", "check an FMU: the project's checks and fmpy's"),
     "env": ("flapcosim.hostenv", "print what a C host needs to run a pythonfmu FMU"),
 }
@@ -143,6 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("check", help="load FMUs, apply parameters, validate connections; no stepping")
     c.add_argument("scenario")
     c.add_argument("--set", action="append", metavar="INSTANCE.VARIABLE=VALUE")
+    c.add_argument("--step", type=float, help="communication step [s] (an SSP package without one needs it)")
     c.set_defaults(func=cmd_check)
 
     i = sub.add_parser("info", help="list an FMU's variables")

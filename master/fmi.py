@@ -44,6 +44,7 @@ class Variable:
     unit: str | None
     description: str | None
     dependencies: list[str] | None = None  # outputs: inputs it depends on directly; None = all
+    items: dict[str, int] | None = None  # Enumeration: item name -> value
 
 
 @dataclass
@@ -58,7 +59,7 @@ class ModelInfo:
     guid: str
     generation_tool: str | None
     variables: dict[str, Variable]
-    units: dict[str, tuple]  # unit name -> base-unit exponents (kg, m, s, A, K, mol, cd, rad) and factor
+    units: dict[str, tuple]  # unit name -> (base-unit exponents (kg, m, s, A, K, mol, cd, rad), factor, offset)
     capabilities: dict[str, bool] = field(default_factory=dict)
     _md: object = None
     sampled_inputs: tuple[str, ...] = ()  # inputs annotated as sampled at the step's start (fmubuild)
@@ -95,7 +96,7 @@ def read_model(path: Path) -> ModelInfo:
     for u in md.unitDefinitions:
         b = u.baseUnit
         exps = (0,) * 8 if b is None else (b.kg, b.m, b.s, b.A, b.K, b.mol, b.cd, b.rad)
-        units[u.name] = (exps, 1.0 if b is None else b.factor)
+        units[u.name] = (exps, 1.0 if b is None else b.factor, 0.0 if b is None else b.offset)
     variables = {}
     for v in md.modelVariables:
         unit = v.unit if v.unit else (v.declaredType.unit if v.declaredType is not None else None)
@@ -103,6 +104,8 @@ def read_model(path: Path) -> ModelInfo:
             v.name, v.valueReference, v.type, v.causality, v.variability, v.initial,
             v.start, unit, v.description,
         )
+        if v.type == "Enumeration" and v.declaredType is not None:
+            variables[v.name].items = {i.name: int(i.value) for i in v.declaredType.items}
     for u in md.outputs:
         if u.variable.name in variables and u.dependencies is not None:
             variables[u.variable.name].dependencies = [d.name for d in u.dependencies]

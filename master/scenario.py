@@ -23,11 +23,12 @@ from .signals import SignalError, make_signal
 TOP_KEYS = {"name", "description", "extends", "experiment", "fmus", "connections", "inputs", "outputs"}
 EXPERIMENT_KEYS = {"start", "stop", "step", "algorithm", "order", "extrapolation", "output_interval"}
 FMU_KEYS = {"fmu", "parameters", "sampled_inputs"}
-CONNECTION_KEYS = {"from", "to"}
+CONNECTION_KEYS = {"from", "to", "factor", "offset", "map"}
 OUTPUT_KEYS = {"variables"}
 ALGORITHMS = ("gauss-seidel", "jacobi")
-# top-level tables other commands add to a scenario (sweep files); `load` ignores them
-EXTENSION_KEYS: set[str] = {"sweep"}
+# top-level tables other commands add to a scenario (sweep files; where an SSP package's
+# step came from); `load` ignores them
+EXTENSION_KEYS: set[str] = {"sweep", "ssp"}
 
 
 def key_path(*parts) -> str:
@@ -68,6 +69,17 @@ def deep_merge(base: dict, over: dict) -> dict:
     return out
 
 
+def split_ref(ref: str, instances) -> tuple[str, str]:
+    """`INSTANCE.VARIABLE` -> (instance, variable).  Instance names of flattened SSP systems hold dots
+    (`Plant.mass`) and so do variable names (`prsm.clearance`): the longest instance name that
+    prefixes `ref` wins; with none, the first dot splits."""
+    best = max((i for i in instances if ref.startswith(f"{i}.")), key=len, default=None)
+    if best is None:
+        inst, _, var = ref.partition(".")
+        return inst, var
+    return best, ref[len(best) + 1:]
+
+
 def is_fmu_path(ref: str) -> bool:
     return ref.endswith(".fmu") or "/" in ref or "\\" in ref
 
@@ -106,7 +118,18 @@ def parse_value(text: str):
         return text
 
 
-def split_override_key(key: str) -> list[str]:
+def parse_set(items: list[str] | None) -> list[tuple[str, object]]:
+    """`--set KEY=VALUE ...` as (key, value) pairs."""
+    out = []
+    for item in items or []:
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            raise InputError(f"--set {item!r}: expected INSTANCE.VARIABLE=VALUE")
+        out.append((key.strip(), parse_value(value.strip())))
+    return out
+
+
+def split_override_key(key: str, instances=()) -> list[str]:
     """`ema.prsm.clearance` -> fmus.ema.parameters."prsm.clearance";
     `experiment.stop` -> experiment.stop; `inputs."ema.position_command".frequency`."""
     if key.startswith("experiment."):
@@ -119,14 +142,14 @@ def split_override_key(key: str) -> list[str]:
                 raise InputError(f"override '{key}': expected inputs.\"INSTANCE.VARIABLE\".FIELD")
             return ["inputs", rest[1:end], rest[end + 2:]]
         raise InputError(f"override '{key}': quote the input name: inputs.\"INSTANCE.VARIABLE\".FIELD")
-    inst, dot, var = key.partition(".")
-    if not dot or not var:
+    inst, var = split_ref(key, instances)
+    if not inst or not var:
         raise InputError(f"override '{key}': expected INSTANCE.VARIABLE=VALUE")
     return ["fmus", inst, "parameters", var]
 
 
 def apply_override(data: dict, key: str, value) -> None:
-    parts = split_override_key(key)
+    parts = split_override_key(key, data.get("fmus") or ())
     if parts[0] == "fmus" and parts[1] not in (data.get("fmus") or {}):
         raise InputError(f"override '{key}': no instance '{parts[1]}'{close(parts[1], data.get('fmus') or {})}")
     if parts[0] == "inputs" and parts[1] not in (data.get("inputs") or {}):
@@ -170,6 +193,7 @@ class Scenario:
     inputs: dict[str, dict]  # "inst.var" -> signal spec
     outputs: list[str] | None
     resolved: dict = field(default_factory=dict)  # the merged data, as applied
+    transforms: list[dict] = field(default_factory=list)  # per connection: {} or factor/offset or map
 
 
 def _type_name(v) -> str:
@@ -179,6 +203,30 @@ def _type_name(v) -> str:
 
 def _number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _transform(c: dict, where: tuple, bad) -> dict | None:
+    """A connection's factor/offset or map ({} for none); None after reporting a problem."""
+    tr = {}
+    for k in ("factor", "offset"):
+        if k in c:
+            if not _number(c[k]) or not math.isfinite(c[k]):
+                bad(where + (k,), f"expected a number, got {_type_name(c[k])} {c[k]!r}")
+                return None
+            tr[k] = float(c[k])
+    if "map" in c:
+        m = c["map"]
+        if tr:
+            bad(where + ("map",), "give either map (Integer, Enumeration, Boolean) or factor/offset (Real)")
+            return None
+        if not isinstance(m, list) or not m or not all(isinstance(p, list) and len(p) == 2 for p in m):
+            bad(where + ("map",), "expected an array of [output value, input value] pairs")
+            return None
+        if len({repr(p[0]) for p in m}) != len(m):
+            bad(where + ("map",), "an output value appears twice")
+            return None
+        tr["map"] = [tuple(p) for p in m]
+    return tr
 
 
 def check(data: dict, file: Path) -> Scenario:
@@ -246,8 +294,8 @@ def check(data: dict, file: Path) -> Scenario:
         bad(("fmus",), "expected a table with at least one instance ([fmus.NAME] fmu = ...)")
         fmus_data = {}
     for inst, spec in fmus_data.items():
-        if "." in inst:
-            bad(("fmus", inst), "an instance name may not contain '.'")
+        if not inst or any(not part for part in inst.split(".")):
+            bad(("fmus", inst), "an instance name may not be empty, nor start or end with '.'")
         if not isinstance(spec, dict):
             bad(("fmus", inst), f"expected a table, got {_type_name(spec)}")
             continue
@@ -279,7 +327,7 @@ def check(data: dict, file: Path) -> Scenario:
         if missing or len(set(exp.order)) != len(exp.order):
             bad(("experiment", "order"), f"must name every instance once (missing: {', '.join(missing) or 'none'})")
 
-    connections = []
+    connections, transforms = [], []
     conns = data.get("connections", [])
     if not isinstance(conns, list):
         bad(("connections",), "expected an array of tables ([[connections]])")
@@ -298,8 +346,10 @@ def check(data: dict, file: Path) -> Scenario:
             if not isinstance(v, str) or "." not in v:
                 bad(where + (k,), f"expected 'INSTANCE.VARIABLE', got {v!r}")
                 ok = False
-        if ok:
+        tr = _transform(c, where, bad)
+        if ok and tr is not None:
             connections.append((src, dst))
+            transforms.append(tr)
 
     inputs = {}
     inputs_data = data.get("inputs", {})
@@ -344,16 +394,16 @@ def check(data: dict, file: Path) -> Scenario:
         "order": exp.order or list(fmus), "extrapolation": exp.extrapolation,
         "output_interval": exp.output_interval if exp.output_interval is not None else exp.step,
     }
-    return Scenario(file, name, exp, fmus, connections, inputs, outputs, resolved)
+    return Scenario(file, name, exp, fmus, connections, inputs, outputs, resolved, transforms)
 
 
 def load(path, overrides: list[tuple[str, object]] = (), stop_time=None, step=None) -> Scenario:
     """Read, merge, override and check a scenario file."""
     path = Path(path)
-    if path.suffix == ".ssp":  # an SSP package: read into the same scenario data
-        from .ssp import read_ssp
+    if path.suffix == ".ssp" or (path / "SystemStructure.ssd").is_file():  # an SSP package, or unzipped
+        from .ssp_import import read_ssp
 
-        data = read_ssp(path)
+        data = read_ssp(path, step)
     else:
         data = load_raw(path)
     for key, value in overrides:

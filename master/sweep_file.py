@@ -166,7 +166,7 @@ def load_sweep(path) -> Sweep:
             problems.append(f"{where}: expected a non-empty array of values, got {values!r}")
             continue
         try:
-            parts = split_override_key(key)
+            parts = split_override_key(key, data.get("fmus") or ())
             if parts[0] == "experiment" and parts[1] not in EXPERIMENT_KEYS:
                 raise InputError(f"unknown experiment key {parts[1]!r}{close(parts[1], EXPERIMENT_KEYS)}")
             apply_override(copy.deepcopy(data), key, values[0])
@@ -208,7 +208,7 @@ def load_sweep(path) -> Sweep:
 
     # the swept FMU parameters: every value must suit its variable
     for key in params:
-        parts = split_override_key(key)
+        parts = split_override_key(key, data.get("fmus") or ())
         if parts[0] != "fmus":
             continue
         inst, var = parts[1], parts[3]

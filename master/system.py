@@ -11,10 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from . import project_fmus
 from .errors import InputError, SimulationError
 from .fmi import ModelInfo, Slave, Variable, read_model
-from .scenario import Scenario, close, is_fmu_path, key_path
+from .scenario import Scenario, close, is_fmu_path, key_path, split_ref
 from .signals import make_signal
 
 
@@ -25,10 +27,43 @@ class Connection:
     dst: str
     dst_var: Variable
     where: str  # key path in the scenario, for messages
+    factor: float = 1.0  # Real: the input gets factor * output + offset
+    offset: float = 0.0
+    mapping: dict | None = None  # Integer, Enumeration, Boolean: output value -> input value (others pass)
 
     @property
     def label(self) -> str:
         return f"{self.src}.{self.src_var.name} -> {self.dst}.{self.dst_var.name}"
+
+    @property
+    def linear(self) -> bool:
+        return self.factor != 1.0 or self.offset != 0.0
+
+    def apply(self, value):
+        """The value the input gets for the output's `value`."""
+        if self.mapping is not None:
+            return self.mapping.get(value, value)
+        return self.factor * value + self.offset if self.linear else value
+
+
+class TransformedPort:
+    """A slave's Real inputs written as factor * value + offset (connection transformations).
+
+    `values` is the slave's slice of the master's U vector, in the units of the outputs they come
+    from; the FMU gets the transformed copy.  Master signals in the same slice have factor 1, offset 0.
+    """
+
+    def __init__(self, slave: Slave, vrs: list[int], values: np.ndarray, factor, offset):
+        self.values = values
+        self.factor = np.asarray(factor, float)
+        self.offset = np.asarray(offset, float)
+        self._out = np.empty(len(vrs))
+        self._port = slave.real_port(vrs, self._out)
+
+    def write(self):
+        np.multiply(self.values, self.factor, out=self._out)
+        self._out += self.offset
+        self._port.write()
 
 
 @dataclass
@@ -99,13 +134,41 @@ def type_problem(v: Variable, value) -> str | None:
     return f"{v.type} variable, got {type(value).__name__} {value!r}"
 
 
-def units_compatible(a: ModelInfo, va: Variable, b: ModelInfo, vb: Variable) -> bool:
+def units_compatible(a: ModelInfo, va: Variable, b: ModelInfo, vb: Variable, same_dimension=False) -> bool:
+    """Equal units (or undefined ones); with `same_dimension`, any two units of one dimension."""
     if not va.unit or not vb.unit or va.unit == vb.unit:
         return True
     ua, ub = a.units.get(va.unit), b.units.get(vb.unit)
     if ua is None or ub is None:  # names differ and at least one is undefined: cannot tell, accept
         return True
-    return ua[0] == ub[0] and abs(ua[1] - ub[1]) <= 1e-12 * abs(ua[1])
+    if same_dimension:
+        return ua[0] == ub[0]
+    return ua[0] == ub[0] and abs(ua[1] - ub[1]) <= 1e-12 * abs(ua[1]) and ua[2] == ub[2]
+
+
+def unit_conversion(src: tuple, dst: tuple) -> tuple[float, float] | None:
+    """(factor, offset) taking a value in unit `src` to unit `dst` (each (exponents, factor, offset)),
+    None if their dimensions differ.  SI value = factor * value + offset (FMI 2.0 and SSP 1.0 BaseUnit)."""
+    if tuple(src[0]) != tuple(dst[0]):
+        return None
+    if src[1:] == dst[1:]:
+        return 1.0, 0.0
+    return src[1] / dst[1], (src[2] - dst[2]) / dst[1]
+
+
+def _transform_problem(tr: dict, sv: Variable) -> str | None:
+    """What is wrong with a connection's factor/offset/map for an output of sv's type."""
+    if "map" in tr:
+        if sv.type not in ("Integer", "Enumeration", "Boolean"):
+            return f"map: a {sv.type} connection takes factor and offset, not map"
+        want = bool if sv.type == "Boolean" else int
+        for k, v in tr["map"]:
+            if not (type(k) is want and type(v) is want):
+                return f"map: expected pairs of {'booleans' if want is bool else 'integers'} for a {sv.type}" \
+                       f" connection, got [{k!r}, {v!r}]"
+    elif sv.type != "Real":
+        return f"factor/offset: apply to Real connections, '{sv.name}' is {sv.type} (use map)"
+    return None
 
 
 def describe(sc: Scenario) -> System:
@@ -121,7 +184,7 @@ def describe(sc: Scenario) -> System:
             problems.extend(p if p.startswith(str(f)) else f"{where}: {p}" for p in e.problems)
 
     def lookup(ref: str, where: str) -> tuple[str, Variable] | None:
-        inst, _, var = ref.partition(".")
+        inst, var = split_ref(ref, sc.fmus)
         if inst not in sc.fmus:
             problems.append(f"{where}: unknown instance {inst!r}{close(inst, sc.fmus)}")
             return None
@@ -165,6 +228,7 @@ def describe(sc: Scenario) -> System:
     sources: dict[tuple[str, str], str] = {}
     for i, (src, dst) in enumerate(sc.connections):
         where = f"{f}: connections[{i}]"
+        tr = sc.transforms[i] if i < len(sc.transforms) else {}
         a = lookup(src, f"{where}.from")
         b = lookup(dst, f"{where}.to")
         if a is None or b is None:
@@ -185,8 +249,14 @@ def describe(sc: Scenario) -> System:
         if ok and sv.type == "String":
             problems.append(f"{where}: String connections are not supported")
             ok = False
-        if ok and not units_compatible(models[si], sv, models[di], dv):
-            problems.append(f"{where}: incompatible units: '{src}' [{sv.unit}] -> '{dst}' [{dv.unit}]")
+        if ok and tr and (tp := _transform_problem(tr, sv)):
+            problems.append(f"{where}.{tp}")
+            ok = False
+        # with factor/offset the scenario converts units itself: only the dimension must agree
+        if ok and not units_compatible(models[si], sv, models[di], dv, same_dimension=bool(tr)):
+            hint = " (give factor and offset to convert)" if not tr and units_compatible(
+                models[si], sv, models[di], dv, same_dimension=True) else ""
+            problems.append(f"{where}: incompatible units: '{src}' [{sv.unit}] -> '{dst}' [{dv.unit}]{hint}")
             ok = False
         key = (di, dv.name)
         if key in sources:
@@ -194,7 +264,9 @@ def describe(sc: Scenario) -> System:
             ok = False
         sources[key] = f"connections[{i}] from '{src}'"
         if ok:
-            connections.append(Connection(si, sv, di, dv, where))
+            mapping = {k: v for k, v in tr["map"]} if "map" in tr else None
+            connections.append(Connection(si, sv, di, dv, where, float(tr.get("factor", 1.0)),
+                                          float(tr.get("offset", 0.0)), mapping))
 
     master_inputs: list[MasterInput] = []
     for target, spec in sc.inputs.items():

@@ -61,7 +61,9 @@ def _rewrite(package, tmp_path, edit):
     (lambda s: s.replace('baseStepSize="0.0001"', "").replace('stepSize="0.0001"', ""), "no step size"),
     (lambda s: s.replace('source="resources/Linkage.fmu"', 'source="resources/Nope.fmu"'),
      "Component 'linkage': source 'resources/Nope.fmu' is not an FMU in the package"),
-    (lambda s: s.replace('startElement="linkage"', "", 1), "connections to the system's own connectors"),
+    # a connection without startElement starts at the system's own connector (issue 15: read, not refused)
+    (lambda s: s.replace('startElement="linkage"', "", 1),
+     "System 'flap_jacobi'/Connection[1]: system 'flap_jacobi' has no connector 'rod_position'"),
     (lambda s: s.replace('<ssv:Real value="0.002"', '<ssv:Real value="two"'), "is not a Real"),
 ])
 def test_bad_packages_are_input_errors_naming_the_element(package, tmp_path, edit, fragment):
