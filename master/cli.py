@@ -25,6 +25,10 @@ def cmd_run(a) -> int:
     sc = load(a.scenario, parse_set(a.set), a.stop_time, a.step)
     out = Path(a.out) if a.out else Path("results") / sc.name
     res = run_scenario(sc, out, progress=not a.quiet, log=None if a.quiet else stderr_log)
+    if a.plot and res.rows:  # a failed run's rows too: they show where it went wrong
+        from .plot import plot_runs
+
+        print(plot_runs(out, out_file=out / "plot.png"))
     if res.ok:
         if not a.quiet:
             rtf = res.simulated_time() / res.wall_time if res.wall_time > 0 else float("nan")
@@ -96,6 +100,7 @@ MODULE_VERBS = {
     "compare": ("flapcosim.compare", "compare a sweep's or a report's metrics with a stored reference"),
     "report": ("flapcosim.report", "reproduce the paper's results and write a report"),
     "export-ssp": ("flapcosim.ssp_export", "export a scenario as an SSP 1.0 package"),
+    "plot": ("flapcosim.plot", "plot a run's results (and other runs against it)"),
     "validate": ("flapcosim.validate", "check an FMU: the project's checks and fmpy's"),
     "env": ("flapcosim.hostenv", "print what a C host needs to run a pythonfmu FMU"),
 }
@@ -126,6 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--stop-time", type=float)
     r.add_argument("--step", type=float, help="communication step [s]")
     r.add_argument("--quiet", action="store_true", help="no progress bar, no FMU log, no summary")
+    r.add_argument("--plot", action="store_true", help="write DIR/plot.png of every output after the run")
     r.set_defaults(func=cmd_run)
 
     c = sub.add_parser("check", help="load FMUs, apply parameters, validate connections; no stepping")

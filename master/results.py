@@ -3,8 +3,9 @@
 DIR/timeseries.csv  first column `time`, then one column per recorded variable
                     named `instance.variable`, SI values (fmpy.util.read_csv, pandas).
 DIR/run.json        the scenario as resolved, FMU files with SHA-256, tool
-                    versions, algorithm, step, steps, wall time, real-time factor,
-                    status and message (where and why a failed run stopped).
+                    versions, algorithm, step, steps, the unit of every column,
+                    wall time, real-time factor, status and message (where and
+                    why a failed run stopped).
 """
 
 from __future__ import annotations

@@ -83,6 +83,7 @@ def run_scenario(sc: Scenario, out_dir: Path | None = None, progress: bool = Fal
         "extrapolation": exp.extrapolation,
         "step": exp.step,
         "order": system.order,
+        "units": {f"{inst}.{v.name}": v.unit for inst, v in system.recorded},  # column -> unit (None: none)
     }
     bar = Progress(exp.n_steps, sc.name, enabled=progress)
     wall0 = time.perf_counter()
