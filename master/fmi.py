@@ -63,6 +63,7 @@ class ModelInfo:
     capabilities: dict[str, bool] = field(default_factory=dict)
     _md: object = None
     sampled_inputs: tuple[str, ...] = ()  # inputs annotated as sampled at the step's start (fmubuild)
+    default_step: float | None = None  # DefaultExperiment stepSize, if the FMU gives one
 
 
 def sha256_of(path: Path) -> str:
@@ -110,6 +111,7 @@ def read_model(path: Path) -> ModelInfo:
         if u.variable.name in variables and u.dependencies is not None:
             variables[u.variable.name].dependencies = [d.name for d in u.dependencies]
     cs = md.coSimulation
+    de = md.defaultExperiment
     caps = {
         "canGetAndSetFMUstate": bool(cs.canGetAndSetFMUstate),
         "canSerializeFMUstate": bool(cs.canSerializeFMUstate),
@@ -118,6 +120,7 @@ def read_model(path: Path) -> ModelInfo:
     return ModelInfo(
         path, sha256_of(path), md.fmiVersion, md.modelName, cs.modelIdentifier, md.guid,
         md.generationTool, variables, units, caps, md, _sampled_inputs(path),
+        float(de.stepSize) if de is not None and de.stepSize not in (None, "") else None,
     )
 
 

@@ -21,6 +21,9 @@ from .system import unit_conversion
 FMU_TYPE = "application/x-fmu-sharedlibrary"
 TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
 SOURCE_KINDS = {"output", "calculatedParameter"}  # of an FMU variable; inside a system: its inputs
+NOT_TYPES = ("ConnectorGeometry", "Annotations")  # the other children of an ssd:Connector
+
+
 def _local(el) -> str:
     return el.tag.rsplit("}", 1)[-1]
 
@@ -63,8 +66,8 @@ def _transformation(el, where: str):
 class Package:
     """One SSD read into flat instances, connections and start values."""
 
-    def __init__(self, path: Path, pkg: Path, root):
-        self.path, self.pkg, self.root = path, pkg, root
+    def __init__(self, pkg: Path, root, root_name: str):
+        self.pkg, self.root_name = pkg, root_name
         self.units = _units(root)
         self.problems: list[str] = []
         self.models = {}  # instance -> ModelInfo
@@ -90,8 +93,7 @@ class Package:
                 self.elements[path][name] = "c"
                 self.component(e, _join(path, name), w)
             else:
-                self.problems.append(f"{w}: {kind} is not supported (FMU components and systems only"
-                                     f"{'; SSP signal dictionaries are not' if 'Signal' in kind else ''}):"
+                self.problems.append(f"{w}: {kind} is not supported (FMU components and systems only):"
                                      f" connect the connectors directly")
         depth = len(path.split(".")) if path else 0
         for pb in el.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
@@ -109,9 +111,11 @@ class Package:
                 self.problems.append(f"{where}/Connector '{name}': kind {kind!r} is not supported"
                                      f" (input, output, parameter, calculatedParameter)")
                 continue
-            t = next((x for x in c if _local(x) in TYPES), None)
-            if t is not None and _local(t) == "Binary":
-                self.problems.append(f"{where}/Connector '{name}': Binary connectors are not supported")
+            t = next((x for x in c if _local(x) not in NOT_TYPES), None)
+            if t is not None and _local(t) not in TYPES[:-1]:  # Binary, or SSP 2.0's Float64, Int32, Clock ...
+                self.problems.append(f"{where}/Connector '{name}': type {_local(t)} is not supported (SSP 1.0's"
+                                     f" Real, Integer, Boolean, String, Enumeration)")
+                continue
             self.declared[(*node, name)] = (kind, None if t is None else _local(t), None if t is None else t.get("unit"))
 
     def component(self, el, inst: str, where: str):
@@ -127,24 +131,22 @@ class Package:
             self.problems.append(f"{where}: implementation {el.get('implementation')!r} is not supported"
                                  f" (co-simulation FMUs only)")
             return
-        fmu = self.file(el.get("source", ""), where, "an FMU")
-        if fmu is None:
-            return
         try:
+            fmu = self.file(el.get("source", ""), where, "an FMU")
             self.models[inst] = read_model(fmu)
         except InputError as e:
-            self.problems.extend(f"{where}: {p}" for p in e.problems)
+            self.problems.extend(p if p.startswith(where) else f"{where}: {p}" for p in e.problems)
             return
         self.connectors(el, ("c", inst), where)
         depth = len(inst.split("."))
         for pb in el.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
             self.bindings.append((depth, inst, "c", pb, f"{where}/ParameterBinding"))
 
-    def file(self, src: str, where: str, what: str) -> Path | None:
+    def file(self, src: str, where: str, what: str) -> Path:
+        """A file the SSD names: relative to it, inside the package (no URI schemes, no way out)."""
         f = (self.pkg / src).resolve()
         if not src or ":" in src.split("/")[0] or not f.is_file() or self.pkg.resolve() not in f.parents:
-            self.problems.append(f"{where}: source {src!r} is not {what} in the package")
-            return None
+            raise InputError(f"{where}: source {src!r} is not {what} in the package")
         return f
 
     def port(self, node: tuple, where: str) -> tuple[str, str | None, str | None]:
@@ -214,12 +216,12 @@ class Package:
             return state
         if tr[0] == "linear":
             if vtype != "Real":
-                raise InputError(f"{where}: LinearTransformation on a {vtype} connector (Real only)")
+                raise InputError(f"{where}: LinearTransformation on {vtype} connectors (Real ones only)")
             a, b, u = state
             return tr[1] * a, tr[1] * b + tr[2], u
         ok = tr[0] == vtype or (tr[0] == "Integer" and vtype == "Enumeration")
         if not ok:
-            raise InputError(f"{where}: {tr[0]}MappingTransformation on a {vtype} connector")
+            raise InputError(f"{where}: {tr[0]}MappingTransformation on {vtype} connectors")
         return tr[1].get(state, state)
 
     # -- values along connections --------------------------------------------------------
@@ -258,10 +260,11 @@ class Package:
                 raise InputError(f"{where}: neither a source nor an inline ssv:ParameterSet")
         out = []
         for p in ps.findall("ssv:Parameters/ssv:Parameter", NS):
-            t = next((x for x in p if _local(x) in TYPES), None)
+            t = next((x for x in p if _local(x) != "Annotations"), None)
             w = f"{where}/Parameter '{p.get('name')}'"
-            if t is None or _local(t) == "Binary":
-                raise InputError(f"{w}: unsupported parameter type (Real, Integer, Boolean, String, Enumeration)")
+            if t is None or _local(t) not in TYPES[:-1]:
+                raise InputError(f"{w}: type {None if t is None else _local(t)} is not supported (SSP 1.0's Real,"
+                                 f" Integer, Boolean, String, Enumeration)")
             kind, text = _local(t), t.get("value")
             conv = {"Real": float, "Integer": int, "Boolean": lambda s: s.strip().lower() in ("true", "1")}
             try:
@@ -289,8 +292,6 @@ class Package:
 
     def xml(self, src: str, where: str, what: str):
         f = self.file(src, where, what)
-        if f is None:
-            raise InputError(self.problems.pop())
         try:
             return ET.parse(f).getroot()
         except ET.ParseError as e:
@@ -321,18 +322,16 @@ class Package:
                     w = f"{where}/Parameter '{name}'"
                     for target, tr, suppress, wm in mapping.get(prefix + name, [(prefix + name, None, False, w)]):
                         node = self.resolve(target, scope, kind, wm)
+                        ntype = self.port(node, wm)[1] or vtype
                         if tr is None and not suppress:
                             out[node] = (value, unit, vtype, file_units, w)
-                        elif vtype == "Real":  # the target's unit first, then the transformation
+                        elif ntype == "Real" and vtype in ("Real", "Integer"):  # the target's unit, then tr
                             a, b, u = self.convert((1.0, 0.0, unit), self.port(node, wm)[2], node, suppress,
                                                    wm, file_units)
                             a, b, u = self.transform((a, b, u), tr, "Real", wm)
-                            out[node] = (a * value + b, u, vtype, None, wm)
+                            out[node] = (a * value + b, u, "Real", None, wm)
                         else:
-                            ntype = self.port(node, wm)[1] or vtype
                             out[node] = (self.transform(value, tr, ntype, wm), unit, vtype, None, wm)
             except InputError as e:
                 self.problems.extend(e.problems)
         return out
-
-    root_name = ""

@@ -79,11 +79,8 @@ def _step(root, file: Path) -> tuple[float, str] | None:
 
 
 def _fmu_step(models: dict) -> tuple[float, str] | None:
-    steps = []
-    for inst, m in models.items():
-        de = m._md.defaultExperiment if m._md is not None else None
-        if de is not None and de.stepSize not in (None, ""):
-            steps.append((float(de.stepSize), f"DefaultExperiment stepSize of '{inst}' ({m.path.name})"))
+    steps = [(m.default_step, f"DefaultExperiment stepSize of '{inst}' ({m.path.name})")
+             for inst, m in models.items() if m.default_step is not None]
     return min(steps) if steps else None
 
 
@@ -109,8 +106,7 @@ def read_ssp(path: Path, step: float | None = None) -> dict:
     sys_el = root.find("ssd:System", NS)
     if sys_el is None:
         raise InputError(f"{path}: {SSD}: no ssd:System")
-    p = Package(path, pkg, root)
-    p.root_name = sys_el.get("name") or ""
+    p = Package(pkg, root, sys_el.get("name") or "")
     p.system(sys_el, "", f"{path}: {SSD}: System '{p.root_name}'")
     if p.problems:
         raise InputError(*p.problems)

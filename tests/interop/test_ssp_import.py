@@ -404,3 +404,46 @@ to = "m.force"
     assert 'suppressUnitConversion="true"' in text and "ssc:BooleanMappingTransformation" in text
     a, b = run(out), run(flat)
     equal(a, b, a.columns[1:])
+
+
+# -- values bound to system connectors reach what they are connected to --------------------------
+
+SYSTEM_SSV = """<?xml version="1.0" encoding="UTF-8"?>
+<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+  xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" version="1.0" name="top">
+  <ssv:Parameters>
+    <ssv:Parameter name="stiffness"><ssv:Real value="0.03" unit="kN/m"/></ssv:Parameter>
+    <ssv:Parameter name="push"><ssv:Real value="2"/></ssv:Parameter>
+  </ssv:Parameters>
+  <ssv:Units><ssc:Unit name="kN/m"><ssc:BaseUnit kg="1" s="-2" factor="1000"/></ssc:Unit></ssv:Units>
+</ssv:ParameterSet>"""
+
+
+def test_values_bound_to_system_connectors_reach_the_fmus(oscillator, tmp_path):
+    root = ('<ssd:System name="root"><ssd:Connectors>'
+            '<ssd:Connector name="stiffness" kind="parameter"><ssc:Real unit="N/m"/></ssd:Connector>'
+            f'{connector("push", "input", "N")}</ssd:Connectors>'
+            '<ssd:ParameterBindings><ssd:ParameterBinding source="resources/top.ssv"/></ssd:ParameterBindings>'
+            '<ssd:Elements><ssd:Component name="mass" source="resources/mass.fmu"/></ssd:Elements>'
+            f'<ssd:Connections>{conn("stiffness", "mass.k", linear(2.0))}{conn("push", "mass.force")}'
+            f'</ssd:Connections>{OMS_STEP.format("0.01")}</ssd:System>')
+    ssp = pack(tmp_path, "bound", ssd(root), {"resources/mass.fmu": oscillator["mass"],
+                                               "resources/top.ssv": SYSTEM_SSV})
+    sc = load(ssp)
+    k = 2.0 * (1000.0 * 0.03)  # kN/m -> N/m, then the connection's factor
+    assert sc.fmus["mass"]["parameters"] == {"k": k} and k == pytest.approx(60.0)
+    assert sc.inputs == {"mass.force": {"signal": "constant", "value": 2.0}}
+    flat = tmp_path / "flat.toml"
+    flat.write_text(f"""
+[experiment]
+stop = 1.0
+step = 0.01
+algorithm = "jacobi"
+[fmus.mass]
+fmu = "{oscillator['mass']}"
+parameters = {{ k = {k!r} }}
+[inputs."mass.force"]
+signal = "constant"
+value = 2.0
+""")
+    equal(run(ssp), run(flat), ["mass.x", "mass.v"])
