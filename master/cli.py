@@ -18,11 +18,19 @@ class _Parser(argparse.ArgumentParser):
         raise InputError(f"{self.prog}: {message}")
 
 
+def _warn_ignored(sc) -> None:
+    """SSP 1.0 ignores bound parameter names that match nothing; say which (run.json lists them too)."""
+    for name in (sc.resolved.get("ssp") or {}).get("ignored_parameters", []):
+        print(f"flapcosim: warning: {sc.file}: {name}: matches no connector or variable, ignored", file=sys.stderr)
+
+
 def cmd_run(a) -> int:
     from .runner import run_scenario, stderr_log
     from .scenario import load, parse_set
 
     sc = load(a.scenario, parse_set(a.set), a.stop_time, a.step)
+    if not a.quiet:
+        _warn_ignored(sc)
     out = Path(a.out) if a.out else Path("results") / sc.name
     res = run_scenario(sc, out, progress=not a.quiet, log=None if a.quiet else stderr_log)
     if a.plot and res.rows:  # a failed run's rows too: they show where it went wrong
@@ -45,6 +53,7 @@ def cmd_check(a) -> int:
     from .scenario import load, parse_set
 
     sc = load(a.scenario, parse_set(a.set), step=a.step)
+    _warn_ignored(sc)
     system = check_scenario(sc)
     print(f"{sc.file}: ok: {len(system.models)} instances, {len(system.connections)} connections, "
           f"{len(system.master_inputs)} master inputs, {len(system.recorded)} recorded variables")

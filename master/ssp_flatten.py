@@ -75,6 +75,7 @@ class Package:
         self.elements: dict[str, dict[str, str]] = {}  # system path -> element name -> "c" | "s"
         self.edges = {}  # sink node -> (source node, transformation, suppress, where)
         self.bindings = []  # (depth, scope path, scope kind "c" | "s", ParameterBinding, where)
+        self.ignored: list[str] = []  # bound names that match no connector or variable (SSP: ignored)
 
     # -- the structure ------------------------------------------------------------------
     def system(self, el, path: str, where: str):
@@ -297,18 +298,16 @@ class Package:
         except ET.ParseError as e:
             raise InputError(f"{where}: {src}: malformed XML: {e}") from None
 
-    def resolve(self, name: str, scope: str, kind: str, where: str) -> tuple:
-        """The node a binding's (hierarchical) parameter name names."""
+    def resolve(self, name: str, scope: str, kind: str) -> tuple | None:
+        """The node a binding's (hierarchical) parameter name names; None if none."""
         if kind == "c":
-            self.port(("c", scope, name), where)
-            return "c", scope, name
+            return ("c", scope, name) if scope in self.models and name in self.models[scope].variables else None
         if ("s", scope, name) in self.declared:
             return "s", scope, name
         for elem in sorted(self.elements[scope], key=len, reverse=True):
             if name.startswith(f"{elem}."):
-                return self.resolve(name[len(elem) + 1:], _join(scope, elem), self.elements[scope][elem], where)
-        raise InputError(f"{where}: {name!r} names no connector of system '{scope or self.root_name}' and no"
-                         f" variable of its elements{close(name, self.elements[scope])}")
+                return self.resolve(name[len(elem) + 1:], _join(scope, elem), self.elements[scope][elem])
+        return None
 
     def values(self) -> dict[tuple, tuple]:
         """node -> (value, unit, type, units of its file, where): lower levels first, so higher ones win."""
@@ -321,7 +320,10 @@ class Package:
                 for name, value, unit, vtype in params:
                     w = f"{where}/Parameter '{name}'"
                     for target, tr, suppress, wm in mapping.get(prefix + name, [(prefix + name, None, False, w)]):
-                        node = self.resolve(target, scope, kind, wm)
+                        node = self.resolve(target, scope, kind)
+                        if node is None:  # "ignored if no matching variable is found" (SSP 1.0)
+                            self.ignored.append(f"{wm.split(': ', 2)[-1]}: {target}")
+                            continue
                         ntype = self.port(node, wm)[1] or vtype
                         if tr is None and not suppress:
                             out[node] = (value, unit, vtype, file_units, w)

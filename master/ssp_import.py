@@ -158,6 +158,8 @@ def read_ssp(path: Path, step: float | None = None) -> dict:
                 p.problems.append(f"{path}: {SSD}: DefaultExperiment {attr} {de.get(attr)!r} is not a number")
     if p.problems:
         raise InputError(*p.problems)
+    if p.ignored:
+        ssp_info["ignored_parameters"] = p.ignored
     data = {"name": root.get("name") or path.stem, "experiment": experiment, "fmus": fmus,
             "connections": connections, "ssp": ssp_info}
     if inputs:

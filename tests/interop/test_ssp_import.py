@@ -414,6 +414,7 @@ SYSTEM_SSV = """<?xml version="1.0" encoding="UTF-8"?>
   <ssv:Parameters>
     <ssv:Parameter name="stiffness"><ssv:Real value="0.03" unit="kN/m"/></ssv:Parameter>
     <ssv:Parameter name="push"><ssv:Real value="2"/></ssv:Parameter>
+    <ssv:Parameter name="mass.brake"><ssv:Real value="1"/></ssv:Parameter>
   </ssv:Parameters>
   <ssv:Units><ssc:Unit name="kN/m"><ssc:BaseUnit kg="1" s="-2" factor="1000"/></ssc:Unit></ssv:Units>
 </ssv:ParameterSet>"""
@@ -433,6 +434,11 @@ def test_values_bound_to_system_connectors_reach_the_fmus(oscillator, tmp_path):
     k = 2.0 * (1000.0 * 0.03)  # kN/m -> N/m, then the connection's factor
     assert sc.fmus["mass"]["parameters"] == {"k": k} and k == pytest.approx(60.0)
     assert sc.inputs == {"mass.force": {"signal": "constant", "value": 2.0}}
+    # names that match nothing are ignored (SSP 1.0), and said so
+    assert sc.resolved["ssp"]["ignored_parameters"] == ["System 'root'/ParameterBinding/Parameter 'mass.brake':"
+                                                        " mass.brake"]
+    p = subprocess.run([sys.executable, "-m", "flapcosim", "check", str(ssp)], capture_output=True, text=True)
+    assert p.returncode == 0 and "warning" in p.stderr and "'mass.brake': mass.brake: matches no" in p.stderr
     flat = tmp_path / "flat.toml"
     flat.write_text(f"""
 [experiment]
