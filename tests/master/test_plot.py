@@ -85,3 +85,14 @@ def test_matplotlib_is_imported_only_for_a_plot():
     code = "import sys, flapcosim.cli as c; c.build_parser(); print('matplotlib' in sys.modules)"
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert p.stdout.strip() == "False", p.stderr
+
+
+def test_dotted_instance_names_are_grouped_by_instance(runs, tmp_path, capsys):
+    # an SSP package's flattened instances are named Sub.Element: the variable is what follows
+    text = SCENARIO.format(name="nested", x0=1.0).replace("fmus.mass", 'fmus."Plant.mass"').replace(
+        '"mass.', '"Plant.mass.')
+    (tmp_path / "nested.toml").write_text(text)
+    assert main(["run", str(tmp_path / "nested.toml"), "--out", str(tmp_path / "run"), "--quiet"]) == 0
+    assert main(["plot", str(tmp_path / "run"), "Plant.mass.x", "Plant.mass.v", "--out", str(tmp_path / "p.svg")]) == 0
+    svg = (tmp_path / "p.svg").read_text()
+    assert "<!-- Plant.mass -->" in svg and "<!-- x -->" in svg and "<!-- [m/s] -->" in svg
