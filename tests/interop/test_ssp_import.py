@@ -11,6 +11,7 @@ import json
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -67,7 +68,7 @@ def linear(factor, offset=0.0):
     return f'<ssc:LinearTransformation factor="{factor}" offset="{offset}"/>'
 
 
-def pack(tmp_path, name, ssd_text, files) -> "Path":
+def pack(tmp_path, name, ssd_text, files) -> Path:
     path = tmp_path / f"{name}.ssp"
     with zipfile.ZipFile(path, "w") as z:
         z.writestr("SystemStructure.ssd", ssd_text)
@@ -453,3 +454,26 @@ signal = "constant"
 value = 2.0
 """)
     equal(run(ssp), run(flat), ["mass.x", "mass.v"])
+
+
+def test_libcosim_applies_an_exported_linear_transformation_like_flapcosim(oscillator, lag_mm, tmp_path):
+    # libcosim reads ssc:LinearTransformation (its test data has one): the same trajectory from the
+    # exported package.  Neither connection has direct feed-through, so both masters' Jacobi agree.
+    flat = tmp_path / "flat.toml"
+    flat.write_text(UNITS_FLAT.format(mass=oscillator["mass"], lag=lag_mm, lag_name="lag", factor=1000.0)
+                    .replace("stop = 1.0", "stop = 0.1"))
+    out = tmp_path / "lin.ssp"
+    p = subprocess.run([sys.executable, "-m", "flapcosim", "export-ssp", str(flat), "--out", str(out)],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    spec, result = tmp_path / "spec.json", tmp_path / "libcosim.json"
+    record = ["mass.x", "lag.y"]
+    spec.write_text(json.dumps({"ssp": str(out), "step": 1e-3, "steps": 100, "record": record,
+                                "instances": ["mass", "lag"]}))
+    p = subprocess.run([sys.executable, str(Path(__file__).parent / "run_libcosim.py"), str(spec), str(result)],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    theirs, ours = json.loads(result.read_text()), run(flat)
+    assert abs(ours["lag.y"]).max() > 100  # the transformation is in play: the lag sees mm
+    for k in record:
+        assert np.max(np.abs(np.array(theirs[k]) - ours[k][1:])) <= 1e-12 * np.abs(ours[k]).max(), k
