@@ -26,9 +26,8 @@ FMU_KEYS = {"fmu", "parameters", "sampled_inputs"}
 CONNECTION_KEYS = {"from", "to", "factor", "offset", "map"}
 OUTPUT_KEYS = {"variables"}
 ALGORITHMS = ("gauss-seidel", "jacobi")
-# top-level tables other commands add to a scenario (sweep files; where an SSP package's
-# step came from); `load` ignores them
-EXTENSION_KEYS: set[str] = {"sweep", "ssp"}
+# top-level tables other commands add to a scenario (sweep files); `load` ignores them
+EXTENSION_KEYS: set[str] = {"sweep"}
 
 
 def key_path(*parts) -> str:
@@ -400,10 +399,12 @@ def check(data: dict, file: Path) -> Scenario:
 def load(path, overrides: list[tuple[str, object]] = (), stop_time=None, step=None) -> Scenario:
     """Read, merge, override and check a scenario file."""
     path = Path(path)
+    ssp_info = None
     if path.suffix == ".ssp" or (path / "SystemStructure.ssd").is_file():  # an SSP package, or unzipped
         from .ssp_import import read_ssp
 
         data = read_ssp(path, step)
+        ssp_info = data.pop("ssp")  # where the step came from, ignored names: for run.json
     else:
         data = load_raw(path)
     for key, value in overrides:
@@ -412,5 +413,8 @@ def load(path, overrides: list[tuple[str, object]] = (), stop_time=None, step=No
         data.setdefault("experiment", {})["stop"] = stop_time
     if step is not None:
         data.setdefault("experiment", {})["step"] = step
-    return check(data, path.resolve())
+    sc = check(data, path.resolve())
+    if ssp_info is not None:
+        sc.resolved["ssp"] = ssp_info
+    return sc
 
