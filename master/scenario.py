@@ -294,7 +294,7 @@ def check(data: dict, file: Path) -> Scenario:
         fmus_data = {}
     for inst, spec in fmus_data.items():
         if not inst or any(not part for part in inst.split(".")):
-            bad(("fmus", inst), "an instance name may not be empty, nor start or end with '.'")
+            bad(("fmus", inst), "an instance name may not be empty, nor have an empty part between dots")
         if not isinstance(spec, dict):
             bad(("fmus", inst), f"expected a table, got {_type_name(spec)}")
             continue
