@@ -18,25 +18,25 @@ class _Parser(argparse.ArgumentParser):
         raise InputError(f"{self.prog}: {message}")
 
 
-def _parse_set(items: list[str]) -> list[tuple[str, object]]:
-    from .scenario import parse_value
-
-    out = []
-    for item in items or []:
-        key, eq, value = item.partition("=")
-        if not eq or not key:
-            raise InputError(f"--set {item!r}: expected INSTANCE.VARIABLE=VALUE")
-        out.append((key.strip(), parse_value(value.strip())))
-    return out
+def _warn_ignored(sc) -> None:
+    """SSP 1.0 ignores bound parameter names that match nothing; say which (run.json lists them too)."""
+    for name in (sc.resolved.get("ssp") or {}).get("ignored_parameters", []):
+        print(f"flapcosim: warning: {sc.file}: {name}: matches no connector or variable, ignored", file=sys.stderr)
 
 
 def cmd_run(a) -> int:
     from .runner import run_scenario, stderr_log
-    from .scenario import load
+    from .scenario import load, parse_set
 
-    sc = load(a.scenario, _parse_set(a.set), a.stop_time, a.step)
+    sc = load(a.scenario, parse_set(a.set), a.stop_time, a.step)
+    if not a.quiet:
+        _warn_ignored(sc)
     out = Path(a.out) if a.out else Path("results") / sc.name
     res = run_scenario(sc, out, progress=not a.quiet, log=None if a.quiet else stderr_log)
+    if a.plot and res.rows:  # a failed run's rows too: they show where it went wrong
+        from .plot import plot_runs
+
+        print(plot_runs(out, out_file=out / "plot.png"))
     if res.ok:
         if not a.quiet:
             rtf = res.simulated_time() / res.wall_time if res.wall_time > 0 else float("nan")
@@ -50,9 +50,10 @@ def cmd_run(a) -> int:
 
 def cmd_check(a) -> int:
     from .runner import check_scenario
-    from .scenario import load
+    from .scenario import load, parse_set
 
-    sc = load(a.scenario, _parse_set(a.set))
+    sc = load(a.scenario, parse_set(a.set), step=a.step)
+    _warn_ignored(sc)
     system = check_scenario(sc)
     print(f"{sc.file}: ok: {len(system.models)} instances, {len(system.connections)} connections, "
           f"{len(system.master_inputs)} master inputs, {len(system.recorded)} recorded variables")
@@ -107,7 +108,8 @@ MODULE_VERBS = {
     "sweep": ("flapcosim.sweep", "run a parameter sweep on local processes or a Dask cluster"),
     "compare": ("flapcosim.compare", "compare a sweep's or a report's metrics with a stored reference"),
     "report": ("flapcosim.report", "reproduce the paper's results and write a report"),
-    "export-ssp": ("flapcosim.ssp", "export a scenario as an SSP 1.0 package"),
+    "export-ssp": ("flapcosim.ssp_export", "export a scenario as an SSP 1.0 package"),
+    "plot": ("flapcosim.plot", "plot a run's results (and other runs against it)"),
     "validate": ("flapcosim.validate", "check an FMU: the project's checks and fmpy's"),
     "env": ("flapcosim.hostenv", "print what a C host needs to run a pythonfmu FMU"),
 }
@@ -138,11 +140,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--stop-time", type=float)
     r.add_argument("--step", type=float, help="communication step [s]")
     r.add_argument("--quiet", action="store_true", help="no progress bar, no FMU log, no summary")
+    r.add_argument("--plot", action="store_true", help="write DIR/plot.png of every output after the run")
     r.set_defaults(func=cmd_run)
 
     c = sub.add_parser("check", help="load FMUs, apply parameters, validate connections; no stepping")
     c.add_argument("scenario")
     c.add_argument("--set", action="append", metavar="INSTANCE.VARIABLE=VALUE")
+    c.add_argument("--step", type=float, help="communication step [s] (an SSP package without one needs it)")
     c.set_defaults(func=cmd_check)
 
     i = sub.add_parser("info", help="list an FMU's variables")
