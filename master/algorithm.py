@@ -1,4 +1,4 @@
-"""Fixed-step co-simulation: Jacobi and Gauss-Seidel, hold or linear extrapolation.
+"""The macro step: Jacobi and Gauss-Seidel, hold or linear extrapolation, fixed-point passes.
 
 Vocabulary (after libcosim): a *slave* is an FMU instance, an *exchange* hands
 connected outputs to inputs at one communication point, a *macro step* advances
@@ -22,6 +22,13 @@ step's start (a digital controller's measurement, declared by the FMU's
 annotation or by `sampled_inputs` in the scenario) always gets its value at
 t_n: a midpoint value would lead the sampled signal by h/2, a first-order error
 of its own.
+
+Steps may differ in length (adaptive step control, stepping.py): the
+extrapolation then uses the step ratio, y_n + r (y_n - y_{n-1}) with
+r = (h_n / 2) / h_{n-1}, which is 1.5 y_n - 0.5 y_{n-1}, bit for bit, when
+the steps are equal.  A repeated pass of the same macro step (fixed-point
+iteration, `iterate`) treats every source as one that has already stepped:
+it gets the last pass's values at t_{n+1} (hold) or (y_n + y_{n+1}) / 2.
 
 Outputs with direct feed-through (ModelStructure dependencies) are read only
 after their slave's inputs carry the values of the same instant: at each
@@ -95,6 +102,7 @@ class Coupling:
             for s in order
         }
         self.y_names = [f"{s}.{v.name}" for s in order for v in y_vars[s]]
+        self.y_nominal = np.array([v.nominal for s in order for v in y_vars[s]], float)
 
         # U: every Real input the master sets, grouped by slave
         u_vars: dict[str, list] = {s: [] for s in order}
@@ -130,8 +138,18 @@ class Coupling:
 
         self.ft_order, self.non_ft = self._feedthrough_order(real_conns)
         self.Y_old = np.zeros_like(self.Y)  # Y at t_n during a Gauss-Seidel macro step
-        self.Y_prev = np.zeros_like(self.Y)  # Y at t_{n-1}
+        self.Y_prev = np.zeros_like(self.Y)  # Y at t_{n-1}; after a step, at its start t_n
         self.have_prev = False
+        self.h_prev = self.h  # length of the last step, for the extrapolation's step ratio
+        self.U_held = None  # set to an array (stepping.py) to keep the inputs each slave held in pass 1
+        conn = [(k, j) for link in self.links.values()
+                for k, j, smp in zip(link.conn_slots, link.conn_src, link.conn_sampled) if not smp]
+        # the interface the step control watches: connected inputs the slaves integrate (not sampled)
+        self.watch_u = np.array([k for k, _ in conn], int)
+        self.watch_y = np.array([j for _, j in conn], int)
+        self.u_names = [None] * len(self.U)
+        for (inst, var), k in self.u_index.items():
+            self.u_names[k] = f"{inst}.{var}"
 
     # -- feed-through ordering ------------------------------------------------
     def _feedthrough_order(self, real_conns):
@@ -173,37 +191,55 @@ class Coupling:
         for k, sig, _ in link.signals:
             U[k] = sig(t)
 
-    def _fill_step(self, link: _Link, t: float):
-        """Inputs of `link` to hold over the macro step starting at t."""
-        U, h = self.U, self.h
+    def _fill_step(self, link: _Link, t: float, h: float, r: float):
+        """Inputs of `link` to hold over the macro step [t, t + h]; r = (h / 2) / h_prev."""
+        U = self.U
         if link.conn_slots.size:
             Y, src = self.Y, link.conn_src
             if self.gauss_seidel:
                 old, before = self.Y_old[src], link.conn_src_before
                 if self.extrapolation:
                     new = 0.5 * (old + Y[src])
-                    ext = 1.5 * old - 0.5 * self.Y_prev[src] if self.have_prev else old
+                    ext = (1.0 + r) * old - r * self.Y_prev[src] if self.have_prev else old
                     value = np.where(before, new, ext)
                 else:
                     value = np.where(before, Y[src], old)
                 U[link.conn_slots] = np.where(link.conn_sampled, old, value) if link.any_sampled else value
             elif self.extrapolation and self.have_prev:
-                ext = 1.5 * Y[src] - 0.5 * self.Y_prev[src]
+                ext = (1.0 + r) * Y[src] - r * self.Y_prev[src]
                 U[link.conn_slots] = np.where(link.conn_sampled, Y[src], ext) if link.any_sampled else ext
             else:
                 U[link.conn_slots] = Y[src]
+        self._fill_signals(link, t, h)
+
+    def _fill_signals(self, link: _Link, t: float, h: float):
         tm = t + 0.5 * h if self.extrapolation else t
         for k, sig, sampled in link.signals:
-            U[k] = sig(t if sampled else tm)
+            self.U[k] = sig(t if sampled else tm)
 
-    def _fill_predicted(self, link: _Link):
+    def _fill_predicted(self, link: _Link, r: float):
         """Inputs of a slave that just stepped (Gauss-Seidel), predicted at t_{n+1}."""
         U = self.U
         if link.conn_slots.size:
             Y, src = self.Y, link.conn_src
             old = self.Y_old[src]
-            ext = 2.0 * old - self.Y_prev[src] if (self.extrapolation and self.have_prev) else old
+            ext = (1.0 + 2.0 * r) * old - 2.0 * r * self.Y_prev[src] if (self.extrapolation and self.have_prev) else old
             U[link.conn_slots] = np.where(link.conn_src_before, Y[src], ext)
+
+    def _fill_iterate(self, link: _Link, t: float, h: float):
+        """Inputs of a repeated pass over [t, t + h]: every source as one that has already stepped (the
+        latest pass's values); sampled inputs keep their value of t."""
+        U = self.U
+        if link.conn_slots.size:
+            start, last = self.Y_prev[link.conn_src], self.Y[link.conn_src]
+            value = 0.5 * (start + last) if self.extrapolation else last
+            U[link.conn_slots] = np.where(link.conn_sampled, start, value) if link.any_sampled else value
+        self._fill_signals(link, t, h)
+
+    def _fill_latest(self, link: _Link):
+        """Connected inputs of a slave that just stepped, at the step's end: the latest values."""
+        if link.conn_slots.size:
+            self.U[link.conn_slots] = self.Y[link.conn_src]
 
     # -- the exchange and the macro step --------------------------------------------------
     def exchange(self, t: float, read_all: bool = True):
@@ -231,19 +267,28 @@ class Coupling:
             link.port.write()
 
     def macro_step(self, n: int):
-        t = self.t0 + n * self.h
-        t_next = self.t0 + (n + 1) * self.h
-        slaves, h = self.system.slaves, self.h
+        """The fixed step n: from t0 + n h to t0 + (n + 1) h."""
+        self.step(self.t0 + n * self.h, self.h, self.t0 + (n + 1) * self.h)
+
+    def _held(self, link: _Link):
+        if self.U_held is not None:
+            self.U_held[link.u] = self.U[link.u]
+
+    def step(self, t: float, h: float, t_next: float):
+        """The first (explicit) pass of the macro step [t, t_next], h = its length as the FMUs get it."""
+        slaves = self.system.slaves
+        r = 0.5 * h / self.h_prev
         if self.gauss_seidel:
             self.Y_old[:] = self.Y
             for s in self.system.order:
                 link = self.links[s]
-                self._fill_step(link, t)
+                self._fill_step(link, t, h, r)
                 link.port.write()
+                self._held(link)
                 slaves[s].do_step(t, h)
                 self.out_ports[s].read()
                 if s in self.ft_order:
-                    self._fill_predicted(link)
+                    self._fill_predicted(link, r)
                     link.port.write()
                     self.out_ports[s].read()
             self.Y_prev[:] = self.Y_old
@@ -252,13 +297,58 @@ class Coupling:
         else:
             for s in self.system.order:
                 link = self.links[s]
-                self._fill_step(link, t)
+                self._fill_step(link, t, h, r)
                 link.port.write()
+                self._held(link)
             self.Y_prev[:] = self.Y
             for s in self.system.order:
                 slaves[s].do_step(t, h)
             self.have_prev = True
             self.exchange(t_next)
+        self.h_prev = h
+
+    def iterate(self, t: float, h: float, t_next: float, keep_held: bool = False):
+        """A repeated pass of the macro step just taken, the slaves restored to t: fixed-point iteration.
+
+        Y_prev holds the values at t, Y the last pass's at t_next.  Jacobi: every slave gets the last
+        pass's values.  Gauss-Seidel: a slave gets this pass's values of the slaves before it in
+        `order` (they are in Y already) and the last pass's of the others.  keep_held: the inputs of
+        this pass go to U_held, for the step control.
+        """
+        slaves = self.system.slaves
+        if self.gauss_seidel:
+            for s in self.system.order:
+                link = self.links[s]
+                self._fill_iterate(link, t, h)
+                link.port.write()
+                if keep_held:
+                    self._held(link)
+                slaves[s].do_step(t, h)
+                self.out_ports[s].read()
+                if s in self.ft_order:
+                    self._fill_latest(link)
+                    link.port.write()
+                    self.out_ports[s].read()
+            self.exchange(t_next, read_all=False)
+        else:
+            for s in self.system.order:
+                link = self.links[s]
+                self._fill_iterate(link, t, h)
+                link.port.write()
+                if keep_held:
+                    self._held(link)
+            for s in self.system.order:
+                slaves[s].do_step(t, h)
+            self.exchange(t_next)
+
+    # -- what a rollback restores besides the slaves --------------------------------------
+    def snapshot(self) -> tuple:
+        return self.Y.copy(), self.Y_prev.copy(), self.have_prev, self.h_prev
+
+    def restore(self, snap: tuple):
+        Y, Y_prev, self.have_prev, self.h_prev = snap
+        self.Y[:] = Y  # in place: the output ports write into Y
+        self.Y_prev[:] = Y_prev
 
     def input_value(self, inst: str, var_name: str, t: float) -> float:
         """The value a master-set input has at the instant t (for recording)."""

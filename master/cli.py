@@ -40,8 +40,10 @@ def cmd_run(a) -> int:
     if res.ok:
         if not a.quiet:
             rtf = res.simulated_time() / res.wall_time if res.wall_time > 0 else float("nan")
-            print(f"{sc.name}: {res.steps_done} steps of {sc.experiment.step:g} s in {res.wall_time:.2f} s "
-                  f"(real-time factor {rtf:.3g}); results in {out}")
+            st = res.info["step_statistics"]
+            steps = (f"{res.steps_done} steps of {sc.experiment.step:g} s" if not sc.experiment.adaptive else
+                     f"{res.steps_done} adaptive steps (mean {st['mean_step']:.3g} s, {st['rejected_steps']} rejected)")
+            print(f"{sc.name}: {steps} in {res.wall_time:.2f} s (real-time factor {rtf:.3g}); results in {out}")
         return 0
     print(f"flapcosim: simulation failed: {res.message} (results up to t={res.failed_at:.9g} s in {out})",
           file=sys.stderr)

@@ -44,6 +44,7 @@ class Variable:
     unit: str | None
     description: str | None
     dependencies: list[str] | None = None  # outputs: inputs it depends on directly; None = all
+    nominal: float = 1.0  # Real: the magnitude step control scales by (FMI default 1)
 
 
 @dataclass
@@ -101,7 +102,7 @@ def read_model(path: Path) -> ModelInfo:
         unit = v.unit if v.unit else (v.declaredType.unit if v.declaredType is not None else None)
         variables[v.name] = Variable(
             v.name, v.valueReference, v.type, v.causality, v.variability, v.initial,
-            v.start, unit, v.description,
+            v.start, unit, v.description, nominal=_nominal(v),
         )
     for u in md.outputs:
         if u.variable.name in variables and u.dependencies is not None:
@@ -116,6 +117,15 @@ def read_model(path: Path) -> ModelInfo:
         path, sha256_of(path), md.fmiVersion, md.modelName, cs.modelIdentifier, md.guid,
         md.generationTool, variables, units, caps, md, _sampled_inputs(path),
     )
+
+
+def _nominal(v) -> float:
+    text = v.nominal if v.nominal else (v.declaredType.nominal if v.declaredType is not None else None)
+    try:
+        value = abs(float(text)) if text else 1.0
+    except ValueError:
+        return 1.0
+    return value if value > 0 else 1.0
 
 
 def _sampled_inputs(path: Path) -> tuple[str, ...]:

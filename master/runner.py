@@ -19,6 +19,7 @@ from .errors import SimulationError
 from .progress import Progress
 from .results import RunResult, write
 from .scenario import Scenario, load
+from .stepping import Stepper, fixed_statistics
 from .system import System, describe, instantiate
 
 
@@ -70,10 +71,11 @@ def _recorder(system: System, coupling: Coupling):
 
 
 def run_scenario(sc: Scenario, out_dir: Path | None = None, progress: bool = False,
-                 log=None) -> RunResult:
+                 log=None, reject_every: int = 0) -> RunResult:
+    """reject_every: test aid for the adaptive step control, see stepping.Stepper."""
     system = describe(sc)  # InputError: nothing has run yet
     exp = sc.experiment
-    result = RunResult(sc.name, ["time"], steps_total=exp.n_steps)
+    result = RunResult(sc.name, ["time"], steps_total=None if exp.adaptive else exp.n_steps)
     result.info = {
         "scenario_file": str(sc.file),
         "scenario": sc.resolved,
@@ -87,6 +89,7 @@ def run_scenario(sc: Scenario, out_dir: Path | None = None, progress: bool = Fal
     bar = Progress(exp.n_steps, sc.name, enabled=progress)
     wall0 = time.perf_counter()
     t = exp.start
+    stepper = None
     try:
         instantiate(system, log)
         coupling = Coupling(system)
@@ -102,13 +105,23 @@ def run_scenario(sc: Scenario, out_dir: Path | None = None, progress: bool = Fal
         coupling.exchange(t)  # outputs may change when the FMUs leave initialisation
         result.rows.append(record(t))
         every = exp.output_every
-        for n in range(exp.n_steps):
-            coupling.macro_step(n)
-            result.steps_done = n + 1
-            if (n + 1) % every == 0 or n + 1 == exp.n_steps:
-                t = exp.start + (n + 1) * exp.step
+        if exp.adaptive or exp.iterations > 1:
+            stepper = Stepper(coupling, exp, reject_every)
+
+            def emit(t):
+                result.steps_done = stepper.stats.accepted
                 result.rows.append(record(t))
-                bar.update(n + 1, f"t={t:.4g} s")
+                bar.update(round(exp.n_steps * (t - exp.start) / (exp.stop - exp.start)), f"t={t:.4g} s")
+
+            stepper.run(emit)
+        else:
+            for n in range(exp.n_steps):
+                coupling.macro_step(n)
+                result.steps_done = n + 1
+                if (n + 1) % every == 0 or n + 1 == exp.n_steps:
+                    t = exp.start + (n + 1) * exp.step
+                    result.rows.append(record(t))
+                    bar.update(n + 1, f"t={t:.4g} s")
         for s in system.slaves.values():
             s.terminate()
     except SimulationError as e:
@@ -116,6 +129,10 @@ def run_scenario(sc: Scenario, out_dir: Path | None = None, progress: bool = Fal
         result.message = str(e)
         result.failed_at = e.time if e.time is not None else exp.start + result.steps_done * exp.step
     finally:
+        if stepper is not None:
+            result.steps_done = stepper.stats.accepted
+        result.info["step_statistics"] = (stepper.stats.as_dict() if stepper
+                                          else fixed_statistics(result.steps_done, exp.step))
         bar.close()
         result.wall_time = time.perf_counter() - wall0
         system.free()

@@ -21,11 +21,16 @@ from .errors import InputError
 from .signals import SignalError, make_signal
 
 TOP_KEYS = {"name", "description", "extends", "experiment", "fmus", "connections", "inputs", "outputs"}
-EXPERIMENT_KEYS = {"start", "stop", "step", "algorithm", "order", "extrapolation", "output_interval"}
+EXPERIMENT_KEYS = {"start", "stop", "step", "algorithm", "order", "extrapolation", "output_interval",
+                   "step_control", "tolerance", "absolute_tolerance", "min_step", "max_step",
+                   "iterations", "coupling_tolerance"}
 FMU_KEYS = {"fmu", "parameters", "sampled_inputs"}
 CONNECTION_KEYS = {"from", "to"}
 OUTPUT_KEYS = {"variables"}
 ALGORITHMS = ("gauss-seidel", "jacobi")
+STEP_CONTROLS = ("fixed", "adaptive")
+# positive numbers of the step control (min_step, max_step: default step / 1000 and 100 step)
+STEP_CONTROL_NUMBERS = ("tolerance", "absolute_tolerance", "min_step", "max_step", "coupling_tolerance")
 # top-level tables other commands add to a scenario (sweep files); `load` ignores them
 EXTENSION_KEYS: set[str] = {"sweep"}
 
@@ -148,6 +153,27 @@ class Experiment:
     order: list[str] | None = None
     extrapolation: int = 0
     output_interval: float | None = None
+    step_control: str = "fixed"  # or "adaptive" (stepping.py)
+    tolerance: float = 1e-4
+    absolute_tolerance: float = 1e-8
+    min_step: float | None = None
+    max_step: float | None = None
+    iterations: int = 1  # passes per macro step (fixed-point iteration); 1: explicit coupling
+    coupling_tolerance: float | None = None
+
+    @property
+    def adaptive(self) -> bool:
+        return self.step_control == "adaptive"
+
+    @property
+    def step_bounds(self) -> tuple[float, float]:
+        """The adaptive step's limits (min_step, max_step) with their defaults."""
+        return (self.step / 1000 if self.min_step is None else self.min_step,
+                100 * self.step if self.max_step is None else self.max_step)
+
+    @property
+    def iteration_tolerance(self) -> float:
+        return self.tolerance if self.coupling_tolerance is None else self.coupling_tolerance
 
     @property
     def n_steps(self) -> int:
@@ -226,11 +252,36 @@ def check(data: dict, file: Path) -> Scenario:
                 bad(("experiment", k), "expected an array of instance names")
             else:
                 exp.order = list(v)
+        elif k == "step_control":
+            if v not in STEP_CONTROLS:
+                bad(("experiment", k), f"expected \"fixed\" or \"adaptive\", got {v!r}{close(str(v), STEP_CONTROLS)}")
+            else:
+                exp.step_control = v
+        elif k in STEP_CONTROL_NUMBERS:
+            if not _number(v) or not math.isfinite(v) or v <= 0:
+                bad(("experiment", k), f"expected a positive number, got {_type_name(v)} {v!r}")
+            else:
+                setattr(exp, k, float(v))
+        elif k == "iterations":
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                bad(("experiment", k), f"expected a whole number of passes >= 1, got {_type_name(v)} {v!r}")
+            else:
+                exp.iterations = v
     if exp.step <= 0:
         bad(("experiment", "step"), f"must be positive, got {exp.step!r}")
     if exp.stop <= exp.start:
         bad(("experiment", "stop"), f"must be greater than start ({exp.start!r}), got {exp.stop!r}")
-    if exp.step > 0 and exp.stop > exp.start:
+    if exp.adaptive and exp.step > 0:
+        lo, hi = exp.step_bounds
+        if lo > exp.step:
+            bad(("experiment", "min_step"), f"{lo!r} is larger than the initial step {exp.step!r}")
+        if hi < exp.step:
+            bad(("experiment", "max_step"), f"{hi!r} is smaller than the initial step {exp.step!r}")
+        if exp.tolerance >= 1:
+            bad(("experiment", "tolerance"), f"a relative tolerance must be below 1, got {exp.tolerance!r}")
+        if exp.output_interval is not None and exp.output_interval <= 0:
+            bad(("experiment", "output_interval"), f"must be positive, got {exp.output_interval!r}")
+    elif exp.step > 0 and exp.stop > exp.start:
         n = (exp.stop - exp.start) / exp.step
         if abs(n - round(n)) > 1e-6 * max(1.0, n):
             bad(("experiment", "stop"), f"stop - start = {exp.stop - exp.start!r} is not a whole number of steps of {exp.step!r}")
@@ -344,6 +395,14 @@ def check(data: dict, file: Path) -> Scenario:
         "order": exp.order or list(fmus), "extrapolation": exp.extrapolation,
         "output_interval": exp.output_interval if exp.output_interval is not None else exp.step,
     }
+    # the step-control keys only when they change something (resolved scenarios hash sweep points)
+    if exp.adaptive:
+        lo, hi = exp.step_bounds
+        resolved["experiment"].update(step_control="adaptive", tolerance=exp.tolerance,
+                                      absolute_tolerance=exp.absolute_tolerance, min_step=lo, max_step=hi,
+                                      output_interval=exp.output_interval)  # None: every accepted step
+    if exp.iterations > 1:
+        resolved["experiment"].update(iterations=exp.iterations, coupling_tolerance=exp.iteration_tolerance)
     return Scenario(file, name, exp, fmus, connections, inputs, outputs, resolved)
 
 

@@ -90,3 +90,15 @@ def make_signal(spec: dict):
         raise SignalError("time", "must be non-decreasing")
     tt, vv = np.asarray(ts, float), np.asarray(vs, float)
     return lambda t: float(np.interp(t, tt, vv))
+
+
+def breakpoints(spec: dict) -> list[float]:
+    """The times where a signal (checked by make_signal) has a corner or a jump: an adaptive step lands on them."""
+    kind = spec["signal"]
+    if kind == "step":
+        return [float(spec["time"])]
+    if kind == "ramp":
+        return [float(spec["time"]), float(spec["time"]) + float(spec["duration"])]
+    if kind == "table":
+        return sorted({float(t) for t in spec["time"]})
+    return []

@@ -108,6 +108,27 @@ def units_compatible(a: ModelInfo, va: Variable, b: ModelInfo, vb: Variable) -> 
     return ua[0] == ub[0] and abs(ua[1] - ub[1]) <= 1e-12 * abs(ua[1])
 
 
+def missing_capabilities(exp, models: dict[str, ModelInfo]) -> dict[str, list[tuple[str, str]]]:
+    """instance -> [(capability, the experiment key that needs it)] the FMU does not declare."""
+    needs = []
+    if exp.adaptive:
+        needs += [("canGetAndSetFMUstate", 'experiment.step_control = "adaptive" needs (a rejected step is rolled back)'),
+                  ("canHandleVariableCommunicationStepSize", 'experiment.step_control = "adaptive" needs')]
+    if exp.iterations > 1:
+        needs.append(("canGetAndSetFMUstate",
+                      f"experiment.iterations = {exp.iterations} needs (every pass restarts from the saved state)"))
+    out = {}
+    for inst, m in models.items():
+        seen, miss = set(), []
+        for cap, why in needs:
+            if not m.capabilities.get(cap) and cap not in seen:
+                seen.add(cap)
+                miss.append((cap, why))
+        if miss:
+            out[inst] = miss
+    return out
+
+
 def describe(sc: Scenario) -> System:
     problems: list[str] = []
     f = sc.file
@@ -119,6 +140,10 @@ def describe(sc: Scenario) -> System:
             models[inst] = read_model(resolve_fmu(spec["fmu"], where))
         except InputError as e:
             problems.extend(p if p.startswith(str(f)) else f"{where}: {p}" for p in e.problems)
+
+    for inst, missing in missing_capabilities(sc.experiment, models).items():
+        for cap, why in missing:
+            problems.append(f"{f}: {key_path('fmus', inst, 'fmu')}: instance '{inst}' lacks {cap}, which {why}")
 
     def lookup(ref: str, where: str) -> tuple[str, Variable] | None:
         inst, _, var = ref.partition(".")
