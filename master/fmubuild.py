@@ -104,19 +104,22 @@ def _build_in_this_process(source_dir: Path, slave_file: str, package_name: str,
             raise BuildError(f"{source}: no module-level UNITS dict")
         feedthrough = getattr(module, "FEEDTHROUGH", {})
         sampled = getattr(module, "SAMPLED_INPUTS", ())
-        finish_fmu(built, units, feedthrough, source=source, sampled=sampled)
+        nominals = getattr(module, "NOMINALS", {})
+        finish_fmu(built, units, feedthrough, source=source, sampled=sampled, nominals=nominals)
         # atomic replace: parallel builders (sweep workers) never see half a file
         tmp_dest = dest.with_name(f".{dest.name}.{os.getpid()}.tmp")
         shutil.copyfile(built, tmp_dest)
         os.replace(tmp_dest, dest)
 
 
-def finish_fmu(fmu: Path, units: dict, feedthrough: dict, source: Path | str = "slave", sampled=()) -> None:
-    """Rewrite modelDescription.xml inside `fmu` with units, a full ModelStructure and sampled inputs."""
+def finish_fmu(fmu: Path, units: dict, feedthrough: dict, source: Path | str = "slave", sampled=(),
+               nominals=None) -> None:
+    """Rewrite modelDescription.xml inside `fmu` with units, nominal values, a full ModelStructure and
+    sampled inputs."""
     with zipfile.ZipFile(fmu) as z:
         entries = {name: z.read(name) for name in z.namelist()}
     root = ET.fromstring(entries["modelDescription.xml"])
-    finish_model_description(root, units, feedthrough, source, sampled)
+    finish_model_description(root, units, feedthrough, source, sampled, nominals)
     ET.indent(root)
     entries["modelDescription.xml"] = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
@@ -124,7 +127,8 @@ def finish_fmu(fmu: Path, units: dict, feedthrough: dict, source: Path | str = "
             z.writestr(name, data)
 
 
-def finish_model_description(root: ET.Element, units: dict, feedthrough: dict, source, sampled=()) -> None:
+def finish_model_description(root: ET.Element, units: dict, feedthrough: dict, source, sampled=(),
+                             nominals=None) -> None:
     variables = root.find("ModelVariables")
     svs = list(variables)
     index = {sv.get("name"): i + 1 for i, sv in enumerate(svs)}  # FMI indices are 1-based
@@ -141,11 +145,17 @@ def finish_model_description(root: ET.Element, units: dict, feedthrough: dict, s
         if unit not in UNITS:
             raise BuildError(f"{source}: unit '{unit}' of '{name}' is not in flapcosim.units.UNITS")
         real.set("unit", unit)
+        if name in (nominals or {}):  # the magnitude an adaptive master scales its error by
+            real.set("nominal", repr(float(nominals[name])))
         if unit not in used:
             used.append(unit)
     unknown = sorted(set(units) - set(index))
     if unknown:
         raise BuildError(f"{source}: UNITS names variables that do not exist: {', '.join(unknown)}")
+    reals = {sv.get("name") for sv in svs if sv.find("Real") is not None}
+    bad = sorted(n for n, v in (nominals or {}).items() if n not in reals or not float(v) > 0)
+    if bad:
+        raise BuildError(f"{source}: NOMINALS names non-Real variables or non-positive values: {', '.join(bad)}")
 
     for old in root.findall("UnitDefinitions"):
         root.remove(old)

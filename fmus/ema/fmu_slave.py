@@ -40,6 +40,8 @@ FEEDTHROUGH = {}
 # the digital controller reads these at its sample instants (each step's start), rod_force acts
 # continuously: a master that extrapolates must hand the first two their step-start value
 SAMPLED_INPUTS = ("position_command", "rod_position")
+# the magnitudes of the coupled outputs (FMI nominal): an adaptive master scales its error by them
+NOMINALS = {"nut_velocity": 0.1, "nut_position": 0.01}
 
 
 class EMA(Fmi2Slave):

@@ -20,6 +20,9 @@ for _j in range(1, 5):
 UNITS = {"nut_velocity": "m/s", "load_torque": "N.m", **_OUTPUT_UNITS}
 UNITS.update({p.name: p.unit for p in TABLE if isinstance(p.value, float)})
 
+# the magnitudes of the coupled outputs (FMI nominal): an adaptive master scales its error by them
+NOMINALS = {"rod_force": 1000.0, "rod_position": 0.01}
+
 # the drive damper and the load act on the accelerations in the same instant
 FEEDTHROUGH = {
     "rod_force": ["nut_velocity"],
