@@ -26,7 +26,10 @@ RUNS = (
     + [("fixed Jacobi, extrapolation 1", "jacobi", 1, h, {}) for h in (1e-4, 5e-5)]
     + [("adaptive GS, extrapolation 1", "gauss-seidel", 1, 1e-4, {"step_control": "adaptive", "tolerance": tol})
        for tol in (3e-3, 1e-3, 3e-4, 1e-4)]
+    + [("adaptive GS, extrapolation 1, 3 passes", "gauss-seidel", 1, 1e-4,
+        {"step_control": "adaptive", "tolerance": 1e-3, "iterations": 3})]
     + [("iterative Jacobi, extrapolation 1", "jacobi", 1, h, {"iterations": 10}) for h in (1e-3, 5e-4, 2.5e-4)]
+    + [("iterative GS, extrapolation 1", "gauss-seidel", 1, 5e-4, {"iterations": 10})]
 )
 
 

@@ -270,10 +270,8 @@ class Stepper:
                 np.maximum(self.peak, np.abs(c.Y), out=self.peak)
                 self.stats.accept(H)
                 fac = self._factor(err) if grow else min(1.0, self._factor(err))
-                if H < h:  # shortened to land: it may lower the proposal, not raise it
-                    h *= min(1.0, fac)
-                else:
-                    h = H * fac
+                # a step shortened to land keeps the longer proposal unless its error lowers it
+                h = max(h * min(1.0, fac), H * fac) if H < h else H * fac
                 h = max(self.h_min, min(self.h_max, h))
                 grow = True
                 t = t_next
