@@ -223,7 +223,10 @@ class Coupling:
         if link.conn_slots.size:
             Y, src = self.Y, link.conn_src
             old = self.Y_old[src]
-            ext = (1.0 + 2.0 * r) * old - 2.0 * r * self.Y_prev[src] if (self.extrapolation and self.have_prev) else old
+            if self.extrapolation and self.have_prev:
+                ext = (1.0 + 2.0 * r) * old - 2.0 * r * self.Y_prev[src]
+            else:
+                ext = old
             U[link.conn_slots] = np.where(link.conn_src_before, Y[src], ext)
 
     def _fill_iterate(self, link: _Link, t: float, h: float):

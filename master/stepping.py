@@ -150,7 +150,6 @@ class Stepper:
         self.t = exp.start
         c = coupling
         self.peak = np.maximum(np.abs(c.Y), c.y_nominal)
-        self.watch_y = c.watch_y
         self.conn_y = np.unique(np.concatenate([link.conn_src for link in c.links.values()]).astype(int))
         if self.adaptive:
             c.U_held = np.zeros_like(c.U)

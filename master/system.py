@@ -112,8 +112,9 @@ def missing_capabilities(exp, models: dict[str, ModelInfo]) -> dict[str, list[tu
     """instance -> [(capability, the experiment key that needs it)] the FMU does not declare."""
     needs = []
     if exp.adaptive:
-        needs += [("canGetAndSetFMUstate", 'experiment.step_control = "adaptive" needs (a rejected step is rolled back)'),
-                  ("canHandleVariableCommunicationStepSize", 'experiment.step_control = "adaptive" needs')]
+        why = 'experiment.step_control = "adaptive" needs'
+        needs += [("canGetAndSetFMUstate", f"{why} (a rejected step is rolled back)"),
+                  ("canHandleVariableCommunicationStepSize", why)]
     if exp.iterations > 1:
         needs.append(("canGetAndSetFMUstate",
                       f"experiment.iterations = {exp.iterations} needs (every pass restarts from the saved state)"))

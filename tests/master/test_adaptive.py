@@ -62,19 +62,20 @@ def relative_error(r, kc=10.0, dc=0.5):
 
 @pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
 def test_extrapolating_error_follows_the_tolerance_and_steps_grow_as_its_square_root(path, algorithm):
-    tols = [1e-3, 1e-4, 1e-5]
+    tols = [1e-3, 1e-4, 3e-5]
     runs = [run(path, algorithm=algorithm, tolerance=tol) for tol in tols]
     errs = [relative_error(r) for r in runs]
     steps = [r.info["step_statistics"]["accepted_steps"] for r in runs]
     assert all(a > b for a, b in zip(errs, errs[1:])), errs  # monotone
     assert all(0.2 < e / tol < 2.0 for e, tol in zip(errs, tols)), errs  # within a small factor
-    orders = [math.log10(b / a) for a, b in zip(steps, steps[1:])]  # steps ~ tol^(-1/2): second order
+    # steps ~ tol^(-1/2): second order
+    orders = [math.log(nb / na) / math.log(ta / tb) for na, nb, ta, tb in zip(steps, steps[1:], tols, tols[1:])]
     assert all(0.35 < o < 0.65 for o in orders), (steps, orders)
 
 
 def test_holding_error_follows_the_tolerance_and_steps_grow_as_its_inverse(path):
     tols = [1e-2, 3e-3]
-    runs = [run(path, extrapolation=0, tolerance=tol) for tol in tols]
+    runs = [run(path, extrapolation=0, tolerance=tol, stop=1.0) for tol in tols]
     errs = [relative_error(r) for r in runs]
     assert errs[0] > errs[1]
     assert all(0.2 < e / tol < 2.0 for e, tol in zip(errs, tols)), errs

@@ -122,11 +122,12 @@ def _without_variable_steps(lag_fmu, tmp_path):
 @pytest.mark.parametrize("verb", ["run", "check"])
 def test_an_fmu_without_state_handling_is_refused_naming_instance_and_capability(tmp_path, capsys, lag_fmu, verb):
     # the C lag declares no canGetAndSetFMUstate
-    for extra, why in (('step_control = "adaptive"', 'step_control = "adaptive"'), ("iterations = 3", "iterations = 3")):
+    for extra in ('step_control = "adaptive"', "iterations = 3"):
         path = write(tmp_path, _lag_scenario(lag_fmu, extra))
         code, err = run_cli(capsys, verb, path, *(["--out", tmp_path / "o", "--quiet"] if verb == "run" else []))
         assert code == 2, err
-        assert "fmus.lag.fmu" in err and "instance 'lag' lacks canGetAndSetFMUstate" in err and why in err
+        assert "fmus.lag.fmu" in err and "instance 'lag' lacks canGetAndSetFMUstate" in err
+        assert f"which experiment.{extra} needs" in err
         assert "Traceback" not in err
     # fixed and explicit needs neither
     code, err = run_cli(capsys, verb, write(tmp_path, _lag_scenario(lag_fmu, "")),

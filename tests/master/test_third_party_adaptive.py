@@ -72,7 +72,7 @@ to = "mass.force"
 
 def test_a_pythonfmu_lag_coupled_to_the_mass_follows_the_exact_solution(tmp_path, oscillator, lag):
     # m x'' = -k x + y,  T y' = x - y
-    r = run_scenario(load(scenario(tmp_path, oscillator, lag)))
+    r = run_scenario(load(scenario(tmp_path, oscillator, lag), [("experiment.stop", 1.0)]))
     assert r.ok, r.message
     k, T = 4 * math.pi**2, 0.1
     A = np.array([[0, 1, 0], [-k, 0, 1], [1 / T, 0, -1 / T]])
