@@ -41,16 +41,19 @@ def main():
                 st = r.info["step_statistics"]
                 print(f"| {alg} | {ex} | {tol:g} | {e:.2e} | {e / tol:.2f} | {st['accepted_steps']} | "
                       f"{st['rejected_steps']} | {st['iterations']} |", flush=True)
-    print("\nstiff coupling (kc = 1e4 N/m, dc = 20 N s/m), fixed steps, extrapolation 1:\n")
-    print("| algorithm | h | iterations | error | passes | unconverged steps |")
-    print("|---|---|---|---|---|---|")
-    for alg in ("jacobi", "gauss-seidel"):
-        for h in (0.01, 0.005, 0.002):
+    print("\nstiff coupling (kc = 1e4 N/m, dc = 20 N s/m), fixed steps:\n")
+    print("| algorithm | extrapolation | h | iterations | error | passes | unconverged steps |")
+    print("|---|---|---|---|---|---|---|")
+    cases = [("jacobi", 1, (0.01, 0.005, 0.002)), ("gauss-seidel", 1, (0.01, 0.005, 0.002)),
+             ("jacobi", 0, (0.01, 0.005))]
+    for alg, ex, steps in cases:
+        for h in steps:
             for it in (1, 20):
-                r, e = run(kc=1e4, dc=20.0, algorithm=alg, step=h, iterations=it)
+                r, e = run(kc=1e4, dc=20.0, algorithm=alg, extrapolation=ex, step=h, iterations=it)
                 st = r.info["step_statistics"]
                 err = f"{e:.2e}" if r.ok else f"failed: {r.message}"
-                print(f"| {alg} | {h:g} | {it} | {err} | {st['iterations']} | {st['unconverged_steps']} |", flush=True)
+                print(f"| {alg} | {ex} | {h:g} | {it} | {err} | {st['iterations']} | {st['unconverged_steps']} |",
+                      flush=True)
 
 
 if __name__ == "__main__":
