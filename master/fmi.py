@@ -45,6 +45,7 @@ class Variable:
     description: str | None
     dependencies: list[str] | None = None  # outputs: inputs it depends on directly; None = all
     items: dict[str, int] | None = None  # Enumeration: item name -> value
+    nominal: float = 1.0  # Real: the magnitude step control scales by (FMI default 1)
 
 
 @dataclass
@@ -103,7 +104,7 @@ def read_model(path: Path) -> ModelInfo:
         unit = v.unit if v.unit else (v.declaredType.unit if v.declaredType is not None else None)
         variables[v.name] = Variable(
             v.name, v.valueReference, v.type, v.causality, v.variability, v.initial,
-            v.start, unit, v.description,
+            v.start, unit, v.description, nominal=_nominal(v),
         )
         if v.type == "Enumeration" and v.declaredType is not None:
             variables[v.name].items = {i.name: int(i.value) for i in v.declaredType.items}
@@ -122,6 +123,15 @@ def read_model(path: Path) -> ModelInfo:
         md.generationTool, variables, units, caps, md, _sampled_inputs(path),
         float(de.stepSize) if de is not None and de.stepSize not in (None, "") else None,
     )
+
+
+def _nominal(v) -> float:
+    text = v.nominal if v.nominal else (v.declaredType.nominal if v.declaredType is not None else None)
+    try:
+        value = abs(float(text)) if text else 1.0
+    except ValueError:
+        return 1.0
+    return value if value > 0 else 1.0
 
 
 def _sampled_inputs(path: Path) -> tuple[str, ...]:
