@@ -63,6 +63,9 @@ class _Link:
 
     def __post_init__(self):
         self.any_sampled = bool(self.conn_sampled.any())
+        # the same, as plain tuples (slot, source, before, sampled) for the per-step scalar loops
+        self.conn = list(zip(self.conn_slots.tolist(), self.conn_src.tolist(), self.conn_src_before.tolist(),
+                             self.conn_sampled.tolist()))
 
 
 class Coupling:
@@ -137,6 +140,12 @@ class Coupling:
             m += len(items)
 
         self.ft_order, self.non_ft = self._feedthrough_order(real_conns)
+        # Gauss-Seidel: the last slave's outputs read right after its step would serve no later slave,
+        # and the exchange that ends the macro step writes its inputs and reads it again first (when it
+        # is the first feed-through slave and feeds no input of its own): skip those reads
+        last = order[-1] if order else None
+        self.gs_last = last if (self.ft_order and self.ft_order[0] == last
+                                and not any(c.src == last == c.dst for c in real_conns)) else None
         self.Y_old = np.zeros_like(self.Y)  # Y at t_n during a Gauss-Seidel macro step
         self.Y_prev = np.zeros_like(self.Y)  # Y at t_{n-1}; after a step, at its start t_n
         self.have_prev = False
@@ -183,33 +192,33 @@ class Coupling:
         return order, [s for s in self.system.order if s not in ft]
 
     # -- input values -------------------------------------------------------------
+    # A link has a handful of connections: scalar loops, since numpy's cost per call would dominate
+    # (the arithmetic is the same, element by element, as it would be on the arrays).
     def _fill_current(self, link: _Link, t: float):
         """Inputs of `link` at the instant t (for exchanges and feed-through reads)."""
-        U = self.U
-        if link.conn_slots.size:
-            U[link.conn_slots] = self.Y[link.conn_src]
+        U, Y = self.U, self.Y
+        for k, j, _, _ in link.conn:
+            U[k] = Y[j]
         for k, sig, _ in link.signals:
             U[k] = sig(t)
 
     def _fill_step(self, link: _Link, t: float, h: float, r: float):
         """Inputs of `link` to hold over the macro step [t, t + h]; r = (h / 2) / h_prev."""
-        U = self.U
-        if link.conn_slots.size:
-            Y, src = self.Y, link.conn_src
-            if self.gauss_seidel:
-                old, before = self.Y_old[src], link.conn_src_before
-                if self.extrapolation:
-                    new = 0.5 * (old + Y[src])
-                    ext = (1.0 + r) * old - r * self.Y_prev[src] if self.have_prev else old
-                    value = np.where(before, new, ext)
+        U, Y, prev = self.U, self.Y, self.Y_prev
+        extrapolate = self.extrapolation and self.have_prev
+        if self.gauss_seidel:
+            start = self.Y_old
+            for k, j, before, sampled in link.conn:
+                old = start[j]
+                if sampled:
+                    U[k] = old
+                elif before:  # the source has stepped: its values at t + h are in Y
+                    U[k] = 0.5 * (old + Y[j]) if self.extrapolation else Y[j]
                 else:
-                    value = np.where(before, Y[src], old)
-                U[link.conn_slots] = np.where(link.conn_sampled, old, value) if link.any_sampled else value
-            elif self.extrapolation and self.have_prev:
-                ext = (1.0 + r) * Y[src] - r * self.Y_prev[src]
-                U[link.conn_slots] = np.where(link.conn_sampled, Y[src], ext) if link.any_sampled else ext
-            else:
-                U[link.conn_slots] = Y[src]
+                    U[k] = (1.0 + r) * old - r * prev[j] if extrapolate else old
+        else:
+            for k, j, _, sampled in link.conn:
+                U[k] = (1.0 + r) * Y[j] - r * prev[j] if extrapolate and not sampled else Y[j]
         self._fill_signals(link, t, h)
 
     def _fill_signals(self, link: _Link, t: float, h: float):
@@ -289,6 +298,8 @@ class Coupling:
                 link.port.write()
                 self._held(link)
                 slaves[s].do_step(t, h)
+                if s == self.gs_last:
+                    continue
                 self.out_ports[s].read()
                 if s in self.ft_order:
                     self._fill_predicted(link, r)
@@ -327,6 +338,8 @@ class Coupling:
                 if keep_held:
                     self._held(link)
                 slaves[s].do_step(t, h)
+                if s == self.gs_last:
+                    continue
                 self.out_ports[s].read()
                 if s in self.ft_order:
                     self._fill_latest(link)
