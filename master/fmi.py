@@ -374,12 +374,17 @@ class RealPort:
         self._vrs = (ctypes.c_uint * max(self.n, 1))(*vrs)
         self._args = (slave._component, ctypes.addressof(self._vrs), self.n,
                       buffer.ctypes.data if self.n else 0)
+        self._get, self._set = slave._getReal, slave._setReal  # called a few times per step: bound once
 
     def read(self) -> np.ndarray:
         if self.n:
-            self.slave._check("fmi2GetReal", self.slave._getReal(*self._args))
+            status = self._get(*self._args)
+            if status > 1:
+                self.slave._check("fmi2GetReal", status)
         return self.values
 
     def write(self):
         if self.n:
-            self.slave._check("fmi2SetReal", self.slave._setReal(*self._args))
+            status = self._set(*self._args)
+            if status > 1:
+                self.slave._check("fmi2SetReal", status)
