@@ -115,7 +115,9 @@ def setup_against(rev: str, base: Path) -> tuple[str, Path]:
     venv = base / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     py = str(venv / "bin" / "python")
-    subprocess.run([py, "-m", "pip", "install", "-q", "-e", str(wt)], check=True)
+    p = subprocess.run([py, "-m", "pip", "install", "-q", "-e", str(wt)], capture_output=True, text=True)
+    if p.returncode != 0:
+        raise SystemExit(f"bench_paper: installing {rev} failed: {p.stderr.strip().splitlines()[-1:]}")
     return py, wt
 
 
