@@ -13,7 +13,9 @@ depends on directly) and `SAMPLED_INPUTS` (inputs it samples at each step's
 start); `finish_model_description` writes them into the XML so that `fmpy
 validate` reports no problem and a master can check units and feed-through.
 Sampled inputs carry a tool annotation, `<Tool name="flapcosim"><SampledInput/>`,
-which FMI 2.0 allows on any ScalarVariable and other tools ignore.
+which FMI 2.0 allows on any ScalarVariable and other tools ignore.  Every package
+also gets `numba_cache.py` (fmu_numba_cache.py), installed by its `__init__`, so
+that its compiled kernels are cached outside the folder the FMU is extracted to.
 
 The pythonfmu build itself runs in a child process: it imports the slave and its
 package, and those imports must not linger in a process that may later load the
@@ -71,8 +73,14 @@ def _stage(source_dir: Path, slave_file: str, package_name: str, stage: Path) ->
     for f in sorted(source_dir.glob("*.py")):
         if not is_slave_file(f.name):
             shutil.copy2(f, pkg / f.name)
-    if not (pkg / "__init__.py").exists():
-        (pkg / "__init__.py").write_text("")
+    init = pkg / "__init__.py"
+    if not init.exists():
+        init.write_text("")
+    # compiled kernels cached outside the extraction folder, which other masters make anew each run
+    shutil.copy2(Path(__file__).with_name("fmu_numba_cache.py"), pkg / "numba_cache.py")
+    with open(init, "a") as f:
+        f.write("\n\n# added by flapcosim.fmubuild: numba's cache survives a new extraction\n"
+                "from . import numba_cache as _numba_cache\n\n_numba_cache.install(__name__, __path__[0])\n")
     slave = stage / f"{package_name}_slave.py"
     shutil.copy2(source_dir / slave_file, slave)
     return slave

@@ -36,6 +36,7 @@ class ProjectFMU:
         h = hashlib.sha256()
         files = sorted(self.source_dir.glob("*.py")) + [
             HERE / "fmubuild.py",
+            HERE / "fmu_numba_cache.py",
             HERE / "units.py",
         ]
         for f in files:
