@@ -293,7 +293,7 @@ class Slave:
         elif var.type == "Boolean":
             self._call("setBoolean", lambda: self._fmu.setBoolean(vr, [bool(value)]))
         elif var.type == "String":
-            self._call("setString", lambda: self._fmu.setString(vr, [str(value).encode()]))
+            self._call("setString", lambda: self._fmu.setString(vr, [str(value)]))  # fmpy encodes it
         else:
             raise InputError(f"instance '{self.name}': variable '{var.name}' has unsupported type {var.type}")
 
