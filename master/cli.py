@@ -34,7 +34,7 @@ def cmd_run(a) -> int:
     from .runner import run_scenario, stderr_log
     from .scenario import load
 
-    sc = load(a.scenario, _parse_set(a.set), a.stop_time, a.step)
+    sc = load(a.scenario, _parse_set(a.set), a.stop_time, a.step, isolate=a.isolate)
     out = Path(a.out) if a.out else Path("results") / sc.name
     res = run_scenario(sc, out, progress=not a.quiet, log=None if a.quiet else stderr_log)
     if res.ok:
@@ -138,6 +138,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--stop-time", type=float)
     r.add_argument("--step", type=float, help="communication step [s]")
     r.add_argument("--quiet", action="store_true", help="no progress bar, no FMU log, no summary")
+    r.add_argument("--isolate", action="store_true",
+                   help="run every FMU instance in a child process of its own (a crash fails the run, not the master)")
     r.set_defaults(func=cmd_run)
 
     c = sub.add_parser("check", help="load FMUs, apply parameters, validate connections; no stepping")

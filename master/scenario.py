@@ -21,8 +21,9 @@ from .errors import InputError
 from .signals import SignalError, make_signal
 
 TOP_KEYS = {"name", "description", "extends", "experiment", "fmus", "connections", "inputs", "outputs"}
-EXPERIMENT_KEYS = {"start", "stop", "step", "algorithm", "order", "extrapolation", "output_interval"}
-FMU_KEYS = {"fmu", "parameters", "sampled_inputs"}
+EXPERIMENT_KEYS = {"start", "stop", "step", "algorithm", "order", "extrapolation", "output_interval", "call_timeout"}
+FMU_KEYS = {"fmu", "parameters", "sampled_inputs", "isolation"}
+ISOLATION = ("none", "process")  # "process": the instance runs in a child process (isolation.py)
 CONNECTION_KEYS = {"from", "to"}
 OUTPUT_KEYS = {"variables"}
 ALGORITHMS = ("gauss-seidel", "jacobi")
@@ -148,6 +149,7 @@ class Experiment:
     order: list[str] | None = None
     extrapolation: int = 0
     output_interval: float | None = None
+    call_timeout: float | None = None  # [s] the longest FMI call of an isolated instance; None: no limit
 
     @property
     def n_steps(self) -> int:
@@ -205,6 +207,11 @@ def check(data: dict, file: Path) -> Scenario:
     for k, v in exp_data.items():
         if k not in EXPERIMENT_KEYS:
             bad(("experiment", k), f"unknown key{close(k, EXPERIMENT_KEYS)}")
+        elif k == "call_timeout":
+            if not _number(v) or not math.isfinite(v) or v <= 0:
+                bad(("experiment", k), f"expected a positive number of seconds, got {_type_name(v)} {v!r}")
+            else:
+                exp.call_timeout = float(v)
         elif k in ("start", "stop", "step", "output_interval"):
             if not _number(v) or not math.isfinite(v):
                 bad(("experiment", k), f"expected a number, got {_type_name(v)} {v!r}")
@@ -268,8 +275,16 @@ def check(data: dict, file: Path) -> Scenario:
                                     or not all(isinstance(x, str) and x for x in sampled)):
             bad(("fmus", inst, "sampled_inputs"), "expected an array of input variable names")
             sampled = None
+        isolation = spec.get("isolation", "none")
+        if isolation not in ISOLATION:
+            bad(("fmus", inst, "isolation"), f"expected {' or '.join(repr(x) for x in ISOLATION)}, got {isolation!r}")
+            isolation = "none"
         fmus[inst] = {"fmu": ref, "parameters": dict(params),
-                      "sampled_inputs": None if sampled is None else list(sampled)}
+                      "sampled_inputs": None if sampled is None else list(sampled), "isolation": isolation}
+
+    if exp.call_timeout is not None and fmus and all(f["isolation"] != "process" for f in fmus.values()):
+        bad(("experiment", "call_timeout"), 'applies to isolated instances only: set isolation = "process" on one'
+            " ([fmus.NAME]) or run with --isolate")
 
     if exp.order is not None:
         for i, inst in enumerate(exp.order):
@@ -344,11 +359,13 @@ def check(data: dict, file: Path) -> Scenario:
         "order": exp.order or list(fmus), "extrapolation": exp.extrapolation,
         "output_interval": exp.output_interval if exp.output_interval is not None else exp.step,
     }
+    if exp.call_timeout is not None:  # only when given: the resolved scenario (and sweep hashes) stay as they were
+        resolved["experiment"]["call_timeout"] = exp.call_timeout
     return Scenario(file, name, exp, fmus, connections, inputs, outputs, resolved)
 
 
-def load(path, overrides: list[tuple[str, object]] = (), stop_time=None, step=None) -> Scenario:
-    """Read, merge, override and check a scenario file."""
+def load(path, overrides: list[tuple[str, object]] = (), stop_time=None, step=None, isolate=False) -> Scenario:
+    """Read, merge, override and check a scenario file; `isolate`: every instance in a child process."""
     path = Path(path)
     if path.suffix == ".ssp":  # an SSP package: read into the same scenario data
         from .ssp import read_ssp
@@ -362,5 +379,9 @@ def load(path, overrides: list[tuple[str, object]] = (), stop_time=None, step=No
         data.setdefault("experiment", {})["stop"] = stop_time
     if step is not None:
         data.setdefault("experiment", {})["step"] = step
+    if isolate:
+        for spec in (data.get("fmus") or {}).values():
+            if isinstance(spec, dict):
+                spec["isolation"] = "process"
     return check(data, path.resolve())
 

@@ -243,7 +243,12 @@ def instantiate(system: System, log=None) -> None:
     """
     exp = system.scenario.experiment
     for inst in system.order:
-        s = Slave(inst, system.models[inst], log)
+        if system.scenario.fmus[inst]["isolation"] == "process":
+            from .isolation import IsolatedSlave
+
+            s = IsolatedSlave(inst, system.models[inst], log, exp.call_timeout)
+        else:
+            s = Slave(inst, system.models[inst], log)
         system.slaves[inst] = s
         s.setup_experiment(exp.start, exp.stop)
         for name, value in system.scenario.fmus[inst]["parameters"].items():

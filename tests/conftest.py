@@ -33,6 +33,18 @@ def project_fmu(_session_cache):
     return get
 
 
+@pytest.fixture(scope="session")
+def faulty_fmu(_session_cache):
+    """Faulty.fmu (tests/faulty_fmu): OscillatorMass's variables, and a segfault, abort, os._exit or hang
+    on request (parameters fault, fault_at, fault_call)."""
+    from pathlib import Path
+
+    from flapcosim import fmubuild
+
+    source = Path(__file__).parent / "faulty_fmu"
+    return fmubuild.build_python_fmu(source, "faulty_slave.py", "flap_test_faulty", _session_cache / "Faulty.fmu")
+
+
 def pytest_sessionfinish(session, exitstatus):
     session.config._flapcosim_exitstatus = int(exitstatus)
 

@@ -1,0 +1,67 @@
+"""Cost of crash isolation per macro step: the paper system in-process and isolated, side by side.
+
+The system is set up as `flapcosim run` does it; only the macro steps are timed (an isolated
+instance first starts a Python process and loads its FMU there, once per run).  The two modes
+alternate, and the best of the repetitions counts, since the machine may be shared.
+Run: python benchmarks/bench_isolation.py [SCENARIO] [--steps N] [--reps N]
+"""
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def per_step(path: str, isolate: bool, steps: int) -> float:
+    from flapcosim.algorithm import Coupling
+    from flapcosim.scenario import load
+    from flapcosim.system import describe, instantiate
+
+    sc = load(path, isolate=isolate)
+    system = describe(sc)
+    try:
+        instantiate(system)
+        coupling = Coupling(system)
+        t = sc.experiment.start
+        for s in system.slaves.values():
+            s.enter_initialization_mode()
+        coupling.exchange(t)
+        coupling.set_initial_inputs(t)
+        coupling.exchange(t)
+        for s in system.slaves.values():
+            s.exit_initialization_mode()
+        coupling.exchange(t)
+        coupling.macro_step(0)
+        t0 = time.perf_counter()
+        for n in range(1, steps + 1):
+            coupling.macro_step(n)
+        return (time.perf_counter() - t0) / steps
+    finally:
+        system.free()
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("scenario", nargs="?", default=str(ROOT / "scenarios" / "paper" / "s54_ema_ideal.toml"))
+    p.add_argument("--steps", type=int, default=2000)
+    p.add_argument("--reps", type=int, default=5)
+    a = p.parse_args()
+
+    per_step(a.scenario, False, 10)  # build the FMUs and load numba's kernels once
+    best = {False: float("inf"), True: float("inf")}
+    for rep in range(a.reps):
+        for isolate in (False, True):
+            cost = per_step(a.scenario, isolate, a.steps)
+            best[isolate] = min(best[isolate], cost)
+            print(f"rep {rep + 1}: {'isolated  ' if isolate else 'in-process'} {cost * 1e6:7.1f} us/step", flush=True)
+    print(f"{Path(a.scenario).name}: in-process {best[False] * 1e6:.1f} us/step, isolated {best[True] * 1e6:.1f}"
+          f" us/step, ratio {best[True] / best[False]:.2f} (best of {a.reps}, {a.steps} steps each)")
+
+
+if __name__ == "__main__":
+    main()
+    sys.stdout.flush()
+    os._exit(0)  # pythonfmu FMUs loaded here can crash at interpreter teardown

@@ -1,0 +1,390 @@
+"""Crash isolation: one FMU instance in a child process, behind the `fmi.Slave` interface.
+
+`IsolatedSlave` is what the master gets for an instance with `isolation =
+"process"` (or under `flapcosim run --isolate`).  Its child
+(`python -m flapcosim.isolation`) drives an ordinary `fmi.Slave`, so every FMI
+call and its error messages are the in-process ones.  A segfault, abort or
+os._exit in the FMU ends only the child, and a call that does not return
+within `call_timeout` seconds gets the child killed; either way the master
+gets a SimulationError naming the instance, the FMI call and the time, and
+keeps the rows computed so far.
+
+fmpy's remoting does not fit: it serves Windows FMUs to Linux through wine (and
+the reverse) over TCP, one round trip per FMI call, and has no call timeout.
+
+Per macro step the master calls set inputs, doStep and get outputs on each
+slave, about ten FMI calls on the paper system.  To keep that cheap the proxy
+batches: writes of input ports are held until the next request, and the reply
+to a doStep carries the outputs of every port the master reads, so a step
+costs one round trip (two for a slave whose outputs depend on its inputs).
+Requests and replies are pickled frames over two pipes.  The child records
+the index of the call it is in, within the current batch, in a shared word
+(a memfd), so that the master can name the call that crashed or hung.
+"""
+
+from __future__ import annotations
+
+import mmap
+import os
+import pickle
+import select
+import signal
+import struct
+import subprocess
+import sys
+
+import numpy as np
+
+from .errors import FlapcosimError, SimulationError
+
+_HEADER = struct.Struct("<I")
+_INDEX = struct.Struct("<i")  # the shared word: index of the call the child is in, in its batch
+_FMI_NAMES = {
+    "instantiate": "fmi2Instantiate", "setup_experiment": "fmi2SetupExperiment",
+    "enter_initialization_mode": "fmi2EnterInitializationMode",
+    "exit_initialization_mode": "fmi2ExitInitializationMode", "terminate": "fmi2Terminate",
+    "free": "fmi2FreeInstance", "reset": "fmi2Reset", "get_state": "fmi2GetFMUstate",
+    "set_state": "fmi2SetFMUstate", "free_state": "fmi2FreeFMUstate",
+    "serialize_state": "fmi2SerializeFMUstate", "deserialize_state": "fmi2DeSerializeFMUstate",
+}
+
+
+def _fmi_name(op: tuple) -> str:
+    """The FMI function an operation of a batch calls, for messages."""
+    kind = op[0]
+    if kind in ("set", "get", "step"):
+        return {"set": "fmi2SetReal", "get": "fmi2GetReal", "step": "fmi2DoStep"}[kind]
+    if kind == "call":
+        name, args = op[1], op[2]
+        if name in ("set_value", "get_values"):
+            type_ = args[0].type if name == "set_value" else args[0]
+            type_ = "Integer" if type_ == "Enumeration" else type_
+            return f"fmi2{'Set' if name == 'set_value' else 'Get'}{type_}"
+        return _FMI_NAMES.get(name, name)
+    return _FMI_NAMES.get(kind, kind)
+
+
+def _read_frame(fd: int, timeout: float | None = None) -> bytes | None:
+    """One frame from `fd`; None at end of file; TimeoutError if nothing arrives in `timeout` s."""
+    chunks, need, header = [], _HEADER.size, True
+    while True:
+        if timeout is not None:
+            if not select.select([fd], [], [], timeout)[0]:
+                raise TimeoutError
+        chunk = os.read(fd, need)
+        if not chunk:
+            return None
+        chunks.append(chunk)
+        need -= len(chunk)
+        if need == 0:
+            data = b"".join(chunks)
+            if not header:
+                return data
+            header, chunks, need = False, [], _HEADER.unpack(data)[0]
+            if need == 0:
+                return b""
+
+
+def _write_frame(fd: int, payload: bytes) -> None:
+    view = memoryview(_HEADER.pack(len(payload)) + payload)
+    while view:
+        view = view[os.write(fd, view):]
+
+
+class IsolatedSlave:
+    """An FMI 2.0 co-simulation instance running in a child process; the interface of `fmi.Slave`."""
+
+    def __init__(self, name: str, info, log=None, call_timeout: float | None = None):
+        self.name = name
+        self.info = info
+        self.time = None
+        self._log = log
+        self._timeout = call_timeout
+        self._pending: list[tuple] = []  # input writes held until the next request
+        self._epoch = 0  # bumped by every write and call: cached port values are valid within one epoch
+        self._inputs_epoch = 0  # bumped by calls that may change inputs other than through the ports
+        self._read_ports: dict[int, _Port] = {}  # ports the master reads: their values come with each doStep
+        self._n_ports = 0
+        self._dead: str | None = None  # why the child is gone
+        self._proc = None
+        req_r, self._req = os.pipe()
+        self._rep, rep_w = os.pipe()
+        shm = os.memfd_create("flapcosim-isolation")
+        try:
+            os.ftruncate(shm, _INDEX.size)
+            self._index = mmap.mmap(shm, _INDEX.size)
+            self._proc = subprocess.Popen(
+                [sys.executable, "-m", "flapcosim.isolation", str(req_r), str(rep_w), str(shm), str(os.getpid())],
+                stdin=subprocess.DEVNULL, pass_fds=(req_r, rep_w, shm))
+        finally:
+            for fd in (req_r, rep_w, shm):
+                os.close(fd)
+        try:
+            self._request([("instantiate", name, str(info.path), log is not None)])
+        except BaseException:
+            self._kill()
+            raise
+
+    # -- the round trip ------------------------------------------------------------
+    def _request(self, ops: list[tuple]) -> list:
+        if self._dead:
+            raise SimulationError(f"instance '{self.name}': {_fmi_name(ops[0])}: {self._dead}", self.time)
+        if self._pending:
+            ops = self._pending + ops
+            self._pending = []
+        _INDEX.pack_into(self._index, 0, -1)
+        try:
+            _write_frame(self._req, pickle.dumps(ops, pickle.HIGHEST_PROTOCOL))
+            frame = _read_frame(self._rep, self._timeout)
+        except TimeoutError:
+            call = self._current_call(ops)
+            self._kill()
+            self._dead = f"its process was killed after {call} timed out"
+            raise SimulationError(f"instance '{self.name}': {call} did not return within {self._timeout:g} s"
+                                  f" (call_timeout){self._at()}; its process was killed", self.time) from None
+        except BrokenPipeError:
+            frame = None
+        if frame is None:
+            call = self._current_call(ops)
+            self._dead = f"its process died {self._exit_status()}"
+            raise SimulationError(f"instance '{self.name}': {call}: the FMU's process died "
+                                  f"{self._exit_status()}{self._at()}", self.time)
+        status, payload, logs = pickle.loads(frame)
+        for record in logs:
+            self._log(*record)
+        if status == "ok":
+            return payload
+        cls_module, cls_name, message, attrs = payload
+        cls = getattr(sys.modules.get(cls_module), cls_name, None)
+        if not (isinstance(cls, type) and issubclass(cls, FlapcosimError)):
+            raise SimulationError(message, self.time)
+        err = cls.__new__(cls)
+        Exception.__init__(err, message)
+        err.__dict__.update(attrs)
+        raise err
+
+    def _current_call(self, ops: list[tuple]) -> str:
+        i = _INDEX.unpack_from(self._index, 0)[0]
+        return _fmi_name(ops[i] if 0 <= i < len(ops) else ops[-1])
+
+    def _at(self) -> str:
+        return "" if self.time is None else f" at t={self.time:.9g} s"
+
+    def _exit_status(self) -> str:
+        code = self._proc.wait()
+        if code < 0:
+            try:
+                return f"(signal {signal.Signals(-code).name})"
+            except ValueError:
+                return f"(signal {-code})"
+        return f"(exit code {code})"
+
+    def _kill(self):
+        if self._proc is not None and self._proc.poll() is None:
+            self._proc.kill()
+            self._proc.wait()
+        self._close()
+
+    def _close(self):
+        for fd in (self._req, self._rep):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        self._req = self._rep = -1
+
+    def _call(self, name: str, *args):
+        self._epoch += 1  # any call may change outputs: read them afresh
+        if name in ("set_value", "reset", "set_state"):
+            self._inputs_epoch += 1
+        return self._request([("call", name, args)])[-1]
+
+    # -- life cycle ----------------------------------------------------------------
+    def setup_experiment(self, start: float, stop: float | None):
+        self.time = start
+        self._call("setup_experiment", start, stop)
+
+    def enter_initialization_mode(self):
+        self._call("enter_initialization_mode")
+
+    def exit_initialization_mode(self):
+        self._call("exit_initialization_mode")
+
+    def terminate(self):
+        self._call("terminate")
+
+    def free(self):
+        """Free the instance and end the child; after a crash or a timeout there is nothing to free."""
+        if self._proc is None:
+            return
+        if not self._dead:
+            try:
+                self._pending = []
+                self._call("free")
+            except SimulationError:
+                pass  # the child died freeing: nothing is left to free
+        self._dead = self._dead or "it was freed"
+        self._close()  # the child ends at the end of its input
+        try:
+            self._proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self._proc.kill()
+            self._proc.wait()
+        self._proc = None
+
+    def reset(self):
+        self._call("reset")
+
+    # -- values by name ------------------------------------------------------------
+    def set_value(self, var, value):
+        self._call("set_value", var, value)
+
+    def get_values(self, type_: str, vrs: list[int]) -> list:
+        return self._call("get_values", type_, vrs)
+
+    # -- hot path ------------------------------------------------------------------
+    def real_port(self, vrs: list[int], buffer: np.ndarray) -> "_Port":
+        if buffer.dtype != np.float64 or not buffer.flags.c_contiguous or len(buffer) != len(vrs):
+            raise ValueError("RealPort needs a contiguous float64 buffer of one value per variable")
+        port = _Port(self, self._n_ports, buffer)
+        self._n_ports += 1
+        self._pending.append(("port", port.id, list(vrs)))
+        return port
+
+    def do_step(self, t: float, h: float):
+        self.time = t
+        self._epoch += 1
+        reads = list(self._read_ports.values())
+        values = self._request([("step", t, h)] + [("get", p.id) for p in reads])
+        for port, data in zip(reads, values[-len(reads):] if reads else ()):
+            port.cache(data)
+
+    # -- FMU state: the state stays in the child, the master holds its handle -----------
+    def get_state(self):
+        return self._call("get_state")
+
+    def set_state(self, state):
+        self._call("set_state", state)
+
+    def free_state(self, state):
+        self._call("free_state", state)
+
+    def serialize_state(self, state) -> bytes:
+        return self._call("serialize_state", state)
+
+    def deserialize_state(self, data: bytes):
+        return self._call("deserialize_state", data)
+
+
+class _Port:
+    """A RealPort of an isolated slave: writes are held for the next request, reads may come cached
+    with the reply to the last doStep."""
+
+    def __init__(self, slave: IsolatedSlave, id_: int, buffer: np.ndarray):
+        self.slave = slave
+        self.id = id_
+        self.n = len(buffer)
+        self.values = buffer
+        self._epoch = -1  # the slave's epoch of the cached values
+        self._written, self._written_epoch = None, -1  # the last values written, and the slave's inputs epoch
+
+    def cache(self, data: bytes):
+        self.values[:] = np.frombuffer(data)
+        self._epoch = self.slave._epoch
+
+    def read(self) -> np.ndarray:
+        s = self.slave
+        if self.n and self._epoch != s._epoch:
+            s._read_ports[self.id] = self
+            self.cache(s._request([("get", self.id)])[-1])
+        return self.values
+
+    def write(self):
+        if self.n:
+            s, data = self.slave, self.values.tobytes()
+            if data == self._written and s._inputs_epoch == self._written_epoch:
+                return  # the FMU holds these very values (a doStep keeps inputs as set): a round trip saved
+            s._epoch += 1
+            s._pending.append(("set", self.id, data))
+            self._written, self._written_epoch = data, s._inputs_epoch
+
+
+# -- the child ---------------------------------------------------------------------------------
+
+def _die_with_parent(parent: int) -> None:
+    """SIGKILL this process when the master ends (Linux prctl PR_SET_PDEATHSIG), even by SIGKILL."""
+    import ctypes
+
+    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)
+    if os.getppid() != parent:  # it ended before prctl took effect
+        os._exit(1)
+
+
+def _serve(req: int, rep: int, shm: int, parent: int) -> None:
+    from .fmi import Slave, read_model
+
+    # Ctrl-C and a SIGTERM to the process group are the master's to handle: it stops at the step
+    # and frees this instance; a dead child would make that an FMU fault.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    _die_with_parent(parent)
+    index = mmap.mmap(shm, _INDEX.size)
+    logs: list = []
+    slave, ports, states = None, {}, {}
+
+    def sink(*record):
+        logs.append(record)
+
+    def run(op):
+        nonlocal slave
+        kind = op[0]
+        if kind == "set":
+            port = ports[op[1]]
+            port.values[:] = np.frombuffer(op[2])
+            port.write()
+            return None
+        if kind == "get":
+            return ports[op[1]].read().tobytes()
+        if kind == "step":
+            return slave.do_step(op[1], op[2])
+        if kind == "port":
+            ports[op[1]] = slave.real_port(op[2], np.zeros(len(op[2])))
+            return None
+        if kind == "instantiate":
+            slave = Slave(op[1], read_model(op[2]), sink if op[3] else None)
+            return None
+        name, args = op[1], op[2]
+        if name in ("set_state", "free_state", "serialize_state"):
+            args = (states[args[0]],) + args[1:]
+        result = getattr(slave, name)(*args)
+        if name in ("get_state", "deserialize_state"):  # the handle stays here; the master gets a number
+            states[id(result)] = result
+            return id(result)
+        if name == "free_state":
+            states.pop(op[2][0], None)
+        return result
+
+    while True:
+        frame = _read_frame(req)
+        if frame is None:  # the master freed this instance or ended
+            break
+        results = []
+        try:
+            for i, op in enumerate(pickle.loads(frame)):
+                _INDEX.pack_into(index, 0, i)
+                results.append(run(op))
+            reply = ("ok", results, logs)
+        except FlapcosimError as e:
+            reply = ("error", (type(e).__module__, type(e).__name__, str(e), e.__dict__), logs)
+        except Exception as e:  # a bug of ours here: the call fails, with its name
+            message = f"instance '{slave.name if slave else '?'}': {_fmi_name(op)}: {type(e).__name__}: {e}"
+            reply = ("error", ("flapcosim.errors", "SimulationError", message, {"time": None}), logs)
+        _write_frame(rep, pickle.dumps(reply, pickle.HIGHEST_PROTOCOL))
+        logs.clear()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)  # no interpreter teardown: a pythonfmu FMU can crash in it
+
+
+if __name__ == "__main__":
+    _serve(*map(int, sys.argv[1:5]))
