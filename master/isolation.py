@@ -311,8 +311,11 @@ class _Port:
 
 # -- the child ---------------------------------------------------------------------------------
 
-def _die_with_parent(parent: int) -> None:
-    """SIGKILL this process when the master ends (Linux prctl PR_SET_PDEATHSIG), even by SIGKILL."""
+def die_with_parent(parent: int) -> None:
+    """SIGKILL this process when its parent ends (Linux prctl PR_SET_PDEATHSIG), even by SIGKILL.
+
+    The signal comes when the thread that started this process ends: start it from one that lives
+    as long as its process (the main thread)."""
     import ctypes
 
     ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)
@@ -327,7 +330,7 @@ def _serve(req: int, rep: int, shm: int, parent: int) -> None:
     # and frees this instance; a dead child would make that an FMU fault.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    _die_with_parent(parent)
+    die_with_parent(parent)
     index = mmap.mmap(shm, _INDEX.size)
     logs: list = []
     slave, ports, states = None, {}, {}

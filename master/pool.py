@@ -7,7 +7,9 @@ must not have loaded FMUs before it forks.
 
 A job that raises gives its exception back as the result; a worker that dies
 (a crash inside an FMU) fails only the job it was running: the pool is
-restarted for the jobs that had not finished.
+restarted for the jobs that had not finished.  Workers die with the process
+that started them, even when it is SIGKILLed: orphans would go on running the
+queued jobs and write their results under a resumed run.
 """
 
 from __future__ import annotations
@@ -30,6 +32,12 @@ def _run(fn, arg):
         return JobFailed(f"{type(e).__name__}: {e}")
 
 
+def _init_worker(parent: int) -> None:
+    from .isolation import die_with_parent
+
+    die_with_parent(parent)
+
+
 def default_workers() -> int:
     return os.cpu_count() or 1
 
@@ -48,7 +56,8 @@ def run_jobs(fn: Callable, args: Iterable, workers: int | None = None) -> Iterat
         return
     todo = dict(enumerate(args))
     ctx = multiprocessing.get_context("fork")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
+    init = {"initializer": _init_worker, "initargs": (os.getpid(),)}
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, **init) as ex:
         futures = {ex.submit(_run, fn, a): i for i, a in todo.items()}
         pending = set(futures)
         while pending:
@@ -62,7 +71,7 @@ def run_jobs(fn: Callable, args: Iterable, workers: int | None = None) -> Iterat
                 yield futures[fut], result
     # which job killed its worker is unknown: redo each unfinished job in a process of its own
     for i, a in list(todo.items()):
-        with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as ex:
+        with ProcessPoolExecutor(max_workers=1, mp_context=ctx, **init) as ex:
             try:
                 result = ex.submit(_run, fn, a).result()
             except BrokenProcessPool:

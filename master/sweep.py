@@ -1,7 +1,9 @@
 """`flapcosim sweep`: run every point of a sweep file, on local processes or a Dask cluster.
 
 DIR/summary.csv      one row per point: id, its parameter values, each metric,
-                     status, message, wall time [s]
+                     status, message, wall time [s]; rewritten (atomically) as
+                     points finish, at most every second, so a killed sweep
+                     leaves the rows done ("not run" for the others)
 DIR/points/<id>/     the point's timeseries.csv and run.json; run.json holds
                      `sweep_point` (id, parameters, metrics, hash of the resolved
                      scenario and the FMUs), which --resume compares
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -126,7 +129,8 @@ def write_summary(path: Path, sweep, rows: dict) -> None:
 
     header = ["id", *sweep.keys, *(m.name for m in sweep.metrics), *RESERVED_COLUMNS[1:]]
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as f:
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(header)
         for p in sweep.points:
@@ -134,6 +138,7 @@ def write_summary(path: Path, sweep, rows: dict) -> None:
             if isinstance(row.get("wall_time_s"), float):
                 row = {**row, "wall_time_s": round(row["wall_time_s"], 3)}
             w.writerow([cell(row.get(k)) for k in header])
+    os.replace(tmp, path)  # a reader (or a kill) never meets half a summary
 
 
 # -- the command ----------------------------------------------------------------------------------------
@@ -176,10 +181,14 @@ def run(a) -> int:
     else:
         results = _local(todo, a.workers)
     bar = Progress(len(todo), f"sweep {sweep.name}", enabled=not a.quiet, delay=0.0)
+    written = time.monotonic()
     try:
         for done, (i, row) in enumerate(results, 1):
             rows[todo[i]["id"]] = row
             bar.update(done, f"{done}/{len(todo)} points")
+            if time.monotonic() - written >= 1.0:
+                write_summary(out / "summary.csv", sweep, rows)
+                written = time.monotonic()
     finally:
         bar.close()
         write_summary(out / "summary.csv", sweep, rows)

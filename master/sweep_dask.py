@@ -2,7 +2,7 @@
 
 Each point is one Dask task.  What a worker needs:
 - flapcosim installed (the task function is this module's `run_point_remote`);
-- the FMUs: their bytes are scattered to the cluster once per sweep, and each
+- the FMUs: their bytes are scattered to every worker once per sweep, and each
   worker writes them into its own cache (FLAPCOSIM_CACHE/received/<sha256>/),
   so workers need neither the sources nor a pythonfmu build, and a point runs
   the very FMU files the coordinator checked (same SHA-256).
@@ -132,7 +132,8 @@ def _results(client, jobs: list[dict], fmu_files: dict):
     from .sweep import make_row
 
     with client:
-        fmus = [[inst, sha, Path(path).name, client.scatter(Path(path).read_bytes(), hash=False)]
+        # on every worker: a copy held by one worker only dies with it, and every point with the copy
+        fmus = [[inst, sha, Path(path).name, client.scatter(Path(path).read_bytes(), hash=False, broadcast=True)]
                 for inst, (path, sha) in fmu_files.items()]
         futures = {client.submit(run_point_remote, job, fmus, key=f"flapcosim-{job['id']}-{job['hash']}-{os.getpid()}"): i
                    for i, job in enumerate(jobs)}
@@ -142,11 +143,18 @@ def _results(client, jobs: list[dict], fmu_files: dict):
                 row, files = fut.result()
             except Exception as e:  # the task itself failed (e.g. KilledWorker): record it, the others go on
                 row, files = make_row(jobs[i], {}, "failed", f"Dask task: {type(e).__name__}: {e}", None), {}
-            out = Path(jobs[i]["out"])
-            out.mkdir(parents=True, exist_ok=True)
-            for name, blob in files.items():
-                (out / name).write_bytes(blob)
+            _write_point(Path(jobs[i]["out"]), files)
             yield i, row
+
+
+def _write_point(out: Path, files: dict) -> None:
+    """A point's files, each whole (temporary file, then rename), run.json last: --resume trusts a
+    point whose run.json says ok, so its time series must be complete by then."""
+    out.mkdir(parents=True, exist_ok=True)
+    for name in sorted(files, key=lambda n: n == "run.json"):
+        tmp = out / f".{name}.tmp"
+        tmp.write_bytes(files[name])
+        os.replace(tmp, out / name)
 
 
 def _serve() -> None:
