@@ -65,24 +65,19 @@ def _fmi_name(op: tuple) -> str:
 
 
 def _read_frame(fd: int, timeout: float | None = None) -> bytes | None:
-    """One frame from `fd`; None at end of file; TimeoutError if nothing arrives in `timeout` s."""
-    chunks, need, header = [], _HEADER.size, True
-    while True:
-        if timeout is not None:
-            if not select.select([fd], [], [], timeout)[0]:
-                raise TimeoutError
-        chunk = os.read(fd, need)
+    """One frame from `fd`; None at end of file; TimeoutError if nothing arrives in `timeout` s.
+
+    Requests and replies alternate, so the pipe holds at most one frame: one read usually gets it whole.
+    """
+    data = b""
+    while len(data) < _HEADER.size or len(data) < _HEADER.size + _HEADER.unpack_from(data)[0]:
+        if timeout is not None and not select.select([fd], [], [], timeout)[0]:
+            raise TimeoutError
+        chunk = os.read(fd, 1 << 16)
         if not chunk:
             return None
-        chunks.append(chunk)
-        need -= len(chunk)
-        if need == 0:
-            data = b"".join(chunks)
-            if not header:
-                return data
-            header, chunks, need = False, [], _HEADER.unpack(data)[0]
-            if need == 0:
-                return b""
+        data += chunk
+    return data[_HEADER.size:]
 
 
 def _write_frame(fd: int, payload: bytes) -> None:

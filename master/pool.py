@@ -42,15 +42,17 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
-def run_jobs(fn: Callable, args: Iterable, workers: int | None = None) -> Iterator[tuple[int, object]]:
+def run_jobs(fn: Callable, args: Iterable, workers: int | None = None,
+             in_process: bool = True) -> Iterator[tuple[int, object]]:
     """Yield (index, result) as jobs finish; a failed job's result is a JobFailed.
 
     `fn` must be a module-level function (it is pickled by reference).
-    With workers == 1 the jobs run in this process, one after the other.
+    With workers == 1 the jobs run in this process, one after the other, unless
+    `in_process` is false (a job that crashes then fails alone here too).
     """
     args = list(args)
     workers = max(1, min(workers or default_workers(), len(args) or 1))
-    if workers == 1:
+    if workers == 1 and in_process:
         for i, a in enumerate(args):
             yield i, _run(fn, a)
         return

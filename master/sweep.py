@@ -146,7 +146,8 @@ def write_summary(path: Path, sweep, rows: dict) -> None:
 def _local(jobs: list[dict], workers: int | None):
     from .pool import JobFailed, run_jobs
 
-    for i, result in run_jobs(run_point, jobs, workers):
+    # always in worker processes, even one: a point that crashes fails its row, the sweep goes on
+    for i, result in run_jobs(run_point, jobs, workers, in_process=False):
         if isinstance(result, JobFailed):
             result = make_row(jobs[i], {}, "failed", str(result), None)
         yield i, result

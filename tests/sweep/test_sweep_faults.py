@@ -64,15 +64,17 @@ def _sweep_process(*args) -> subprocess.Popen:
                             stderr=subprocess.PIPE, text=True)
 
 
-@pytest.mark.parametrize("isolation, message", [
-    ("", "the worker process died"),
-    ('isolation = "process"', "instance 'mass': fmi2DoStep: the FMU's process died (signal SIGSEGV) at t=0.5 s"),
+@pytest.mark.parametrize("isolation, workers, message", [
+    ("", 1, "the worker process died"),
+    ("", 2, "the worker process died"),
+    ('isolation = "process"', 2,
+     "instance 'mass': fmi2DoStep: the FMU's process died (signal SIGSEGV) at t=0.5 s"),
 ])
-def test_a_crashing_point_is_a_failed_row_and_the_sweep_goes_on(tmp_path, faulty_fmu, demo_fmus, isolation,
+def test_a_crashing_point_is_a_failed_row_and_the_sweep_goes_on(tmp_path, faulty_fmu, demo_fmus, isolation, workers,
                                                                  message):
     out = tmp_path / "out"
     proc = flapcosim("sweep", faulty_sweep(tmp_path / "s.toml", faulty_fmu, "segfault", isolation), "--out", out,
-                     "--workers", 2)
+                     "--workers", workers)
     assert proc.returncode == 1
     rows = read_summary(out / "summary.csv")
     assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
