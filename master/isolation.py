@@ -115,6 +115,11 @@ class IsolatedSlave:
             for fd in (req_r, rep_w, shm):
                 os.close(fd)
         try:
+            # the child's own start (Python, numpy, fmpy) is not an FMI call: no call_timeout for it
+            if _read_frame(self._rep) is None:
+                self._dead = f"its process died {self._exit_status()}"
+                raise SimulationError(f"instance '{name}': fmi2Instantiate: the FMU's process died on start "
+                                      f"{self._exit_status()}")
             self._request([("instantiate", name, str(info.path), log is not None)])
         except BaseException:
             self._kill()
@@ -140,10 +145,10 @@ class IsolatedSlave:
         except BrokenPipeError:
             frame = None
         if frame is None:
-            call = self._current_call(ops)
-            self._dead = f"its process died {self._exit_status()}"
-            raise SimulationError(f"instance '{self.name}': {call}: the FMU's process died "
-                                  f"{self._exit_status()}{self._at()}", self.time)
+            call, status = self._current_call(ops), self._exit_status()
+            self._dead = f"its process died {status}"
+            raise SimulationError(f"instance '{self.name}': {call}: the FMU's process died {status}{self._at()}",
+                                  self.time)
         status, payload, logs = pickle.loads(frame)
         for record in logs:
             self._log(*record)
@@ -319,14 +324,17 @@ def die_with_parent(parent: int) -> None:
 
 
 def _serve(req: int, rep: int, shm: int, parent: int) -> None:
-    from .fmi import Slave, read_model
-
     # Ctrl-C and a SIGTERM to the process group are the master's to handle: it stops at the step
     # and frees this instance; a dead child would make that an FMU fault.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     die_with_parent(parent)
+    import fmpy.fmi2  # noqa: F401  loaded before "ready", outside the first call's call_timeout
+
+    from .fmi import Slave, read_model
+
     index = mmap.mmap(shm, _INDEX.size)
+    _write_frame(rep, b"")  # ready
     logs: list = []
     slave, ports, states = None, {}, {}
 
