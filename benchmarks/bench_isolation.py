@@ -3,7 +3,7 @@
 The system is set up as `flapcosim run` does it; only the macro steps are timed (an isolated
 instance first starts a Python process and loads its FMU there, once per run).  The two modes
 alternate, and the best of the repetitions counts, since the machine may be shared.
-Run: python benchmarks/bench_isolation.py [SCENARIO] [--steps N] [--reps N]
+Run: python benchmarks/bench_isolation.py [SCENARIO] [--steps N] [--reps N] [--only INSTANCE]
 """
 
 import argparse
@@ -15,12 +15,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def per_step(path: str, isolate: bool, steps: int) -> float:
+def per_step(path: str, isolate: bool, steps: int, only: str | None = None) -> float:
     from flapcosim.algorithm import Coupling
     from flapcosim.scenario import load
     from flapcosim.system import describe, instantiate
 
-    sc = load(path, isolate=isolate)
+    sc = load(path, isolate=isolate and only is None)
+    if isolate and only is not None:
+        sc.fmus[only]["isolation"] = "process"
     system = describe(sc)
     try:
         instantiate(system)
@@ -48,16 +50,18 @@ def main():
     p.add_argument("scenario", nargs="?", default=str(ROOT / "scenarios" / "paper" / "s54_ema_ideal.toml"))
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--reps", type=int, default=5)
+    p.add_argument("--only", metavar="INSTANCE", help="isolate this instance only (default: every instance)")
     a = p.parse_args()
 
     per_step(a.scenario, False, 10)  # build the FMUs and load numba's kernels once
     best = {False: float("inf"), True: float("inf")}
     for rep in range(a.reps):
         for isolate in (False, True):
-            cost = per_step(a.scenario, isolate, a.steps)
+            cost = per_step(a.scenario, isolate, a.steps, a.only)
             best[isolate] = min(best[isolate], cost)
             print(f"rep {rep + 1}: {'isolated  ' if isolate else 'in-process'} {cost * 1e6:7.1f} us/step", flush=True)
-    print(f"{Path(a.scenario).name}: in-process {best[False] * 1e6:.1f} us/step, isolated {best[True] * 1e6:.1f}"
+    which = f"'{a.only}' isolated" if a.only else "every instance isolated"
+    print(f"{Path(a.scenario).name}, {which}: in-process {best[False] * 1e6:.1f} us/step, isolated {best[True] * 1e6:.1f}"
           f" us/step, ratio {best[True] / best[False]:.2f} (best of {a.reps}, {a.steps} steps each)")
 
 
