@@ -144,6 +144,10 @@ class IsolatedSlave:
                                   f" (call_timeout){self._at()}; its process was killed", self.time) from None
         except BrokenPipeError:
             frame = None
+        except BaseException:  # e.g. KeyboardInterrupt mid-call: a reply may still come, so end the child
+            self._kill()
+            self._dead = "its process was ended when the master was interrupted"
+            raise
         if frame is None:
             call, status = self._current_call(ops), self._exit_status()
             self._dead = f"its process died {status}"

@@ -150,6 +150,23 @@ def test_the_instance_processes_ignore_ctrl_c_and_die_with_the_master(tmp_path, 
         master.wait()
 
 
+def test_an_interrupted_isolated_run_ends_its_instance_processes(tmp_path, oscillator):
+    path = ROOT / "scenarios" / "demo" / "two_mass.toml"
+    master = subprocess.Popen([sys.executable, "-m", "flapcosim", "run", path, "--out", tmp_path / "out", "--quiet",
+                               "--isolate", "--stop-time", "600"], stderr=subprocess.PIPE, text=True)
+    try:
+        assert _wait_for(lambda: len(_children(master.pid)) == 2), "the two instance processes did not start"
+        children = _children(master.pid)
+        time.sleep(0.5)  # stepping by now
+        master.send_signal(signal.SIGINT)
+        _, err = master.communicate(timeout=60)
+    finally:
+        master.kill()
+        master.wait()
+    assert master.returncode == 130 and "Traceback" not in err
+    assert _wait_for(lambda: not any(_alive(c) for c in children), 10), "an instance process outlived the run"
+
+
 @pytest.mark.parametrize("body, message", [
     ('[fmus.mass]\nisolation = "thread"', "fmus.mass.isolation: expected 'none' or 'process', got 'thread'"),
     ('[fmus.mass]\nisolation = "process"\n[experiment]\ncall_timeout = -1',
