@@ -208,15 +208,6 @@ class IsolatedSlave:
         self.time = start
         self._call("setup_experiment", start, stop)
 
-    def enter_initialization_mode(self):
-        self._call("enter_initialization_mode")
-
-    def exit_initialization_mode(self):
-        self._call("exit_initialization_mode")
-
-    def terminate(self):
-        self._call("terminate")
-
     def free(self):
         """Free the instance and end the child; after a crash or a timeout there is nothing to free."""
         if self._proc is None:
@@ -236,16 +227,6 @@ class IsolatedSlave:
             self._proc.wait()
         self._proc = None
 
-    def reset(self):
-        self._call("reset")
-
-    # -- values by name ------------------------------------------------------------
-    def set_value(self, var, value):
-        self._call("set_value", var, value)
-
-    def get_values(self, type_: str, vrs: list[int]) -> list:
-        return self._call("get_values", type_, vrs)
-
     # -- hot path ------------------------------------------------------------------
     def real_port(self, vrs: list[int], buffer: np.ndarray) -> "_Port":
         if buffer.dtype != np.float64 or not buffer.flags.c_contiguous or len(buffer) != len(vrs):
@@ -260,24 +241,19 @@ class IsolatedSlave:
         self._epoch += 1
         reads = list(self._read_ports.values())
         values = self._request([("step", t, h)] + [("get", p.id) for p in reads])
-        for port, data in zip(reads, values[-len(reads):] if reads else ()):
+        for port, data in zip(reads, values[len(values) - len(reads):]):
             port.cache(data)
+        return values[len(values) - len(reads) - 1]  # what fmi.Slave.do_step returned
 
-    # -- FMU state: the state stays in the child, the master holds its handle -----------
-    def get_state(self):
-        return self._call("get_state")
+    def __getattr__(self, name: str):
+        """Every other method of fmi.Slave (initialisation, terminate, set_value, get_values, reset,
+        the FMU state calls ...), called in the child, arguments and result pickled.  FMU states
+        stay in the child: the master holds a number for each."""
+        from .fmi import Slave
 
-    def set_state(self, state):
-        self._call("set_state", state)
-
-    def free_state(self, state):
-        self._call("free_state", state)
-
-    def serialize_state(self, state) -> bytes:
-        return self._call("serialize_state", state)
-
-    def deserialize_state(self, data: bytes):
-        return self._call("deserialize_state", data)
+        if name.startswith("_") or not callable(getattr(Slave, name, None)):
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        return lambda *args: self._call(name, *args)
 
 
 class _Port:

@@ -189,3 +189,35 @@ def test_call_timeout_is_accepted_under_isolate(tmp_path, oscillator):
     sc = load(path, isolate=True, stop_time=0.1)
     assert sc.experiment.call_timeout == 10.0 and all(f["isolation"] == "process" for f in sc.fmus.values())
     assert run_scenario(sc).ok
+
+
+def test_fmu_state_calls_work_through_the_proxy(oscillator):
+    """get/set/serialize FMU state: the states stay in the instance's process, the master holds handles."""
+    from flapcosim.fmi import read_model
+    from flapcosim.isolation import IsolatedSlave
+
+    info = read_model(oscillator["mass"])
+    s = IsolatedSlave("mass", info)
+    try:
+        s.setup_experiment(0.0, 1.0)
+        s.enter_initialization_mode()
+        s.exit_initialization_mode()
+        x = s.real_port([info.variables["x"].vr], np.zeros(1))
+
+        def run(n0, n):
+            for k in range(n0, n0 + n):
+                s.do_step(k * 1e-2, 1e-2)
+            return float(x.read()[0])
+
+        run(0, 10)
+        state = s.get_state()
+        blob = s.serialize_state(state)
+        after = run(10, 10)
+        s.set_state(state)
+        assert run(10, 10) == after
+        s.set_state(s.deserialize_state(blob))
+        assert run(10, 10) == after
+        s.free_state(state)
+        assert s.get_values("Real", [info.variables["x"].vr]) == [after]
+    finally:
+        s.free()
