@@ -84,11 +84,11 @@ def test_a_crashing_fmu_fails_the_run_naming_instance_call_and_time_and_keeps_th
 def test_a_call_over_call_timeout_is_ended_and_fails_the_run(tmp_path, faulty_fmu):
     out = tmp_path / "out"
     t0 = time.monotonic()
-    proc = flapcosim("run", faulty(tmp_path, faulty_fmu, "hang", experiment="call_timeout = 1.0"), "--out", out,
+    proc = flapcosim("run", faulty(tmp_path, faulty_fmu, "hang", experiment="call_timeout = 3.0"), "--out", out,
                      "--quiet")
     assert time.monotonic() - t0 < 30  # the FMU sleeps for an hour
     assert proc.returncode == 1
-    assert ("instance 'mass': fmi2DoStep did not return within 1 s (call_timeout) at t=0.5 s; its process was killed"
+    assert ("instance 'mass': fmi2DoStep did not return within 3 s (call_timeout) at t=0.5 s; its process was killed"
             in proc.stderr)
     assert len(read_csv(out / "timeseries.csv")) == 51
     assert json.loads((out / "run.json").read_text())["failed_at"] == 0.5

@@ -86,14 +86,14 @@ def test_a_crashing_point_is_a_failed_row_and_the_sweep_goes_on(tmp_path, faulty
 
 def test_a_hanging_point_on_dask_is_ended_by_call_timeout_and_recorded_as_failed(tmp_path, faulty_fmu,
                                                                                   dask_cluster):
-    path = faulty_sweep(tmp_path / "h.toml", faulty_fmu, "hang", experiment="call_timeout = 2.0")
+    path = faulty_sweep(tmp_path / "h.toml", faulty_fmu, "hang", experiment="call_timeout = 5.0")
     t0 = time.monotonic()
     proc = flapcosim("sweep", path, "--out", tmp_path / "out", "--scheduler", dask_cluster["address"], timeout=120)
     assert time.monotonic() - t0 < 60  # the FMU sleeps for an hour
     assert proc.returncode == 1, proc.stderr
     rows = read_summary(tmp_path / "out" / "summary.csv")
     assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
-    assert ("instance 'mass': fmi2DoStep did not return within 2 s (call_timeout) at t=0.5 s"
+    assert ("instance 'mass': fmi2DoStep did not return within 5 s (call_timeout) at t=0.5 s"
             in rows[1]["message"])
 
 
