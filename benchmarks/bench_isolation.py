@@ -2,7 +2,9 @@
 
 The system is set up as `flapcosim run` does it; only the macro steps are timed (an isolated
 instance first starts a Python process and loads its FMU there, once per run).  The two modes
-alternate, and the best of the repetitions counts, since the machine may be shared.
+alternate, and the best of the repetitions counts, since the machine may be shared.  First, what
+a bare hand-over costs here: a one-byte pipe round trip between two processes on one core and on
+two (where the other core has to be woken).
 Run: python benchmarks/bench_isolation.py [SCENARIO] [--steps N] [--reps N] [--only INSTANCE]
 """
 
@@ -45,6 +47,33 @@ def per_step(path: str, isolate: bool, steps: int, only: str | None = None) -> f
         system.free()
 
 
+def pipe_round_trip(cpus: tuple[int, int] | None, n: int = 20000) -> float:
+    """Seconds per one-byte round trip between this process and a forked child, pinned to `cpus`."""
+    r1, w1 = os.pipe()
+    r2, w2 = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        if cpus:
+            os.sched_setaffinity(0, {cpus[1]})
+        for _ in range(n):
+            os.read(r1, 1)
+            os.write(w2, b"x")
+        os._exit(0)
+    mask = os.sched_getaffinity(0)
+    if cpus:
+        os.sched_setaffinity(0, {cpus[0]})
+    t0 = time.perf_counter()
+    for _ in range(n):
+        os.write(w1, b"x")
+        os.read(r2, 1)
+    dt = (time.perf_counter() - t0) / n
+    os.waitpid(pid, 0)
+    os.sched_setaffinity(0, mask)
+    for fd in (r1, w1, r2, w2):
+        os.close(fd)
+    return dt
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("scenario", nargs="?", default=str(ROOT / "scenarios" / "paper" / "s54_ema_ideal.toml"))
@@ -53,6 +82,11 @@ def main():
     p.add_argument("--only", metavar="INSTANCE", help="isolate this instance only (default: every instance)")
     a = p.parse_args()
 
+    cpus = sorted(os.sched_getaffinity(0))
+    if len(cpus) >= 2:  # before any FMU is loaded: the measurement forks
+        same = min(pipe_round_trip((cpus[0], cpus[0])) for _ in range(3))
+        other = min(pipe_round_trip((cpus[0], cpus[1])) for _ in range(3))
+        print(f"bare pipe round trip: {same * 1e6:.1f} us on one core, {other * 1e6:.1f} us across two")
     per_step(a.scenario, False, 10)  # build the FMUs and load numba's kernels once
     best = {False: float("inf"), True: float("inf")}
     for rep in range(a.reps):
