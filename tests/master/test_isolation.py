@@ -64,6 +64,14 @@ def test_an_isolated_run_gives_the_in_process_results_bit_for_bit(oscillator, al
     assert np.array_equal(isolated.data, inside.data)
 
 
+def test_the_paper_system_isolated_gives_the_in_process_results_bit_for_bit(project_fmu):
+    path = ROOT / "scenarios" / "paper" / "s54_ema_ideal.toml"
+    inside = run_scenario(load(path, stop_time=0.01))
+    isolated = run_scenario(load(path, stop_time=0.01, isolate=True))
+    assert inside.ok and isolated.ok, isolated.message
+    assert np.array_equal(isolated.data, inside.data)
+
+
 @pytest.mark.parametrize("fault, died", [("segfault", "signal SIGSEGV"), ("abort", "signal SIGABRT"),
                                          ("exit", "exit code 3")])
 @pytest.mark.parametrize("call, fmi_call, at, rows", [("doStep", "fmi2DoStep", "t=0.5 s", 51),
