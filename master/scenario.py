@@ -23,8 +23,9 @@ from .signals import SignalError, make_signal
 TOP_KEYS = {"name", "description", "extends", "experiment", "fmus", "connections", "inputs", "outputs"}
 EXPERIMENT_KEYS = {"start", "stop", "step", "algorithm", "order", "extrapolation", "output_interval",
                    "step_control", "tolerance", "absolute_tolerance", "min_step", "max_step",
-                   "iterations", "coupling_tolerance"}
-FMU_KEYS = {"fmu", "parameters", "sampled_inputs"}
+                   "iterations", "coupling_tolerance", "call_timeout"}
+FMU_KEYS = {"fmu", "parameters", "sampled_inputs", "isolation"}
+ISOLATION = ("none", "process")  # "process": the instance runs in a child process (isolation.py)
 CONNECTION_KEYS = {"from", "to", "factor", "offset", "map"}
 OUTPUT_KEYS = {"variables"}
 ALGORITHMS = ("gauss-seidel", "jacobi")
@@ -182,6 +183,7 @@ class Experiment:
     max_step: float | None = None
     iterations: int = 1  # passes per macro step (fixed-point iteration); 1: explicit coupling
     coupling_tolerance: float | None = None
+    call_timeout: float | None = None  # [s] the longest FMI call of an isolated instance; None: no limit
 
     @property
     def adaptive(self) -> bool:
@@ -278,6 +280,11 @@ def check(data: dict, file: Path) -> Scenario:
     for k, v in exp_data.items():
         if k not in EXPERIMENT_KEYS:
             bad(("experiment", k), f"unknown key{close(k, EXPERIMENT_KEYS)}")
+        elif k == "call_timeout":
+            if not _number(v) or not math.isfinite(v) or v <= 0:
+                bad(("experiment", k), f"expected a positive number of seconds, got {_type_name(v)} {v!r}")
+            else:
+                exp.call_timeout = float(v)
         elif k in ("start", "stop", "step", "output_interval"):
             if not _number(v) or not math.isfinite(v):
                 bad(("experiment", k), f"expected a number, got {_type_name(v)} {v!r}")
@@ -366,8 +373,16 @@ def check(data: dict, file: Path) -> Scenario:
                                     or not all(isinstance(x, str) and x for x in sampled)):
             bad(("fmus", inst, "sampled_inputs"), "expected an array of input variable names")
             sampled = None
+        isolation = spec.get("isolation", "none")
+        if isolation not in ISOLATION:
+            bad(("fmus", inst, "isolation"), f"expected {' or '.join(repr(x) for x in ISOLATION)}, got {isolation!r}")
+            isolation = "none"
         fmus[inst] = {"fmu": ref, "parameters": dict(params),
-                      "sampled_inputs": None if sampled is None else list(sampled)}
+                      "sampled_inputs": None if sampled is None else list(sampled), "isolation": isolation}
+
+    if exp.call_timeout is not None and fmus and all(f["isolation"] != "process" for f in fmus.values()):
+        bad(("experiment", "call_timeout"), 'applies to isolated instances only: set isolation = "process" on one'
+            " ([fmus.NAME]) or run with --isolate")
 
     if exp.order is not None:
         for i, inst in enumerate(exp.order):
@@ -452,11 +467,13 @@ def check(data: dict, file: Path) -> Scenario:
                                       output_interval=exp.output_interval)  # None: every accepted step
     if exp.iterations > 1:
         resolved["experiment"].update(iterations=exp.iterations, coupling_tolerance=exp.iteration_tolerance)
+    if exp.call_timeout is not None:  # only when given: the resolved scenario (and sweep hashes) stay as they were
+        resolved["experiment"]["call_timeout"] = exp.call_timeout
     return Scenario(file, name, exp, fmus, connections, inputs, outputs, resolved, transforms)
 
 
-def load(path, overrides: list[tuple[str, object]] = (), stop_time=None, step=None) -> Scenario:
-    """Read, merge, override and check a scenario file."""
+def load(path, overrides: list[tuple[str, object]] = (), stop_time=None, step=None, isolate=False) -> Scenario:
+    """Read, merge, override and check a scenario file; `isolate`: every instance in a child process."""
     path = Path(path)
     ssp_info = None
     if path.suffix == ".ssp" or (path / "SystemStructure.ssd").is_file():  # an SSP package, or unzipped
@@ -472,6 +489,10 @@ def load(path, overrides: list[tuple[str, object]] = (), stop_time=None, step=No
         data.setdefault("experiment", {})["stop"] = stop_time
     if step is not None:
         data.setdefault("experiment", {})["step"] = step
+    if isolate:
+        for spec in (data.get("fmus") or {}).values():
+            if isinstance(spec, dict):
+                spec["isolation"] = "process"
     sc = check(data, path.resolve())
     if ssp_info is not None:
         sc.resolved["ssp"] = ssp_info
