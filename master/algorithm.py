@@ -260,6 +260,10 @@ class Coupling:
             self.have_prev = True
             self.exchange(t_next)
 
+    def restore_step_start(self):
+        """After a macro step that did not complete: Y as it was at the step's start, t_n."""
+        self.Y[:] = self.Y_old if self.gauss_seidel else self.Y_prev
+
     def input_value(self, inst: str, var_name: str, t: float) -> float:
         """The value a master-set input has at the instant t (for recording)."""
         for c in self.system.connections:

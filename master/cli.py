@@ -1,15 +1,18 @@
 """The `flapcosim` command: parses, dispatches, and turns errors into one line and an exit code.
 
-Exit codes: 0 success; 1 the simulation failed; 2 bad input.  A traceback only
+Exit codes: 0 success (an FMU may end the run early); 1 the simulation failed; 2 bad input;
+130 / 143 stopped by SIGINT / SIGTERM at the end of a macro step.  A traceback only
 with --debug.  Heavy modules are imported inside each verb.
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
+from . import interrupt
 from .errors import FlapcosimError, InputError
 
 
@@ -36,12 +39,16 @@ def cmd_run(a) -> int:
 
     sc = load(a.scenario, _parse_set(a.set), a.stop_time, a.step)
     out = Path(a.out) if a.out else Path("results") / sc.name
-    res = run_scenario(sc, out, progress=not a.quiet, log=None if a.quiet else stderr_log)
+    res = run_scenario(sc, out, progress=not a.quiet, log=None if a.quiet else stderr_log, force=a.force)
+    if res.status == "interrupted":
+        print(f"flapcosim: {res.message}; results up to there in {out}", file=sys.stderr)
+        return interrupt.exit_code(signal.Signals[res.info["signal"]])
     if res.ok:
         if not a.quiet:
             rtf = res.simulated_time() / res.wall_time if res.wall_time > 0 else float("nan")
+            ended = f" ({res.message})" if res.status == "terminated" else ""
             print(f"{sc.name}: {res.steps_done} steps of {sc.experiment.step:g} s in {res.wall_time:.2f} s "
-                  f"(real-time factor {rtf:.3g}); results in {out}")
+                  f"(real-time factor {rtf:.3g}){ended}; results in {out}")
         return 0
     print(f"flapcosim: simulation failed: {res.message} (results up to t={res.failed_at:.9g} s in {out})",
           file=sys.stderr)
@@ -49,6 +56,7 @@ def cmd_run(a) -> int:
 
 
 def cmd_check(a) -> int:
+    from .budget import estimate, oversized
     from .runner import check_scenario
     from .scenario import load
 
@@ -56,6 +64,10 @@ def cmd_check(a) -> int:
     system = check_scenario(sc)
     print(f"{sc.file}: ok: {len(system.models)} instances, {len(system.connections)} connections, "
           f"{len(system.master_inputs)} master inputs, {len(system.recorded)} recorded variables")
+    print(f"  {estimate(system).describe()}")
+    why = oversized(system, None)
+    if why:
+        print(f"  run refuses it without --force: {why}")
     return 0
 
 
@@ -138,6 +150,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--stop-time", type=float)
     r.add_argument("--step", type=float, help="communication step [s]")
     r.add_argument("--quiet", action="store_true", help="no progress bar, no FMU log, no summary")
+    r.add_argument("--force", action="store_true",
+                   help="run even over 1e9 macro steps or when timeseries.csv would not fit on the disk")
     r.set_defaults(func=cmd_run)
 
     c = sub.add_parser("check", help="load FMUs, apply parameters, validate connections; no stepping")

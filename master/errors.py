@@ -31,3 +31,17 @@ class SimulationError(FlapcosimError, RuntimeError):
     def __init__(self, message: str, time: float | None = None):
         self.time = time
         super().__init__(message)
+
+
+class Terminated(SimulationError):
+    """Not a failure: an FMU ended the simulation itself (fmi2DoStep returned Discard and
+    fmi2GetBooleanStatus(fmi2Terminated) is true, FMI 2.0 section 4.2.3).  The runner ends the run
+    normally at the last communication point every FMU reached."""
+
+    exit_code = 0
+
+    def __init__(self, instance: str, time: float, last_successful: float | None):
+        self.instance = instance
+        self.last_successful = last_successful
+        at = "" if last_successful is None else f" (its last successful time {last_successful:.9g} s)"
+        super().__init__(f"instance '{instance}' ended the simulation in the step from t={time:.9g} s{at}", time)

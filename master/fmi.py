@@ -27,7 +27,7 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import InputError, SimulationError
+from .errors import InputError, SimulationError, Terminated
 
 STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 
@@ -317,13 +317,20 @@ class Slave:
         status = self._doStep(self._component, t, h, 1)
         if status > 1:
             detail = f"returned {STATUS.get(status, status)}"
-            if status == 2:  # Discard: say how far the FMU got
-                try:
-                    last = self._fmu.getRealStatus(2)  # fmi2LastSuccessfulTime
+            if status == 2:  # Discard: did the FMU end the simulation (FMI 2.0 4.2.3), and how far did it get?
+                last = self._status_query("getRealStatus", 2)  # fmi2LastSuccessfulTime
+                if self._status_query("getBooleanStatus", 3):  # fmi2Terminated
+                    raise Terminated(self.name, t, last)
+                if last is not None:
                     detail += f" (last successful time {last:.9g} s)"
-                except Exception:  # getRealStatus is optional; the Discard itself is the error
-                    pass
             raise self._fail("fmi2DoStep", detail)
+
+    def _status_query(self, method: str, kind: int):
+        """An fmi2Get*Status value, or None: the queries are optional, and an FMU may refuse them."""
+        try:
+            return getattr(self._fmu, method)(kind)
+        except Exception:
+            return None
 
     # -- FMU state -------------------------------------------------------------
     def get_state(self):

@@ -2,15 +2,22 @@
 
 DIR/timeseries.csv  first column `time`, then one column per recorded variable
                     named `instance.variable`, SI values (fmpy.util.read_csv, pandas).
+                    Written as the run goes and flushed at least every second, so
+                    a run that is killed keeps all but its last second.
 DIR/run.json        the scenario as resolved, FMU files with SHA-256, tool
                     versions, algorithm, step, steps, wall time, real-time factor,
-                    status and message (where and why a failed run stopped).
+                    status and message.  Written atomically (a temporary file,
+                    then a rename): "running" when the run starts, then ok |
+                    failed (failed_at: where) | interrupted (stopped_at, signal) |
+                    terminated (stopped_at, terminated_by: the FMU that ended it).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import platform
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,9 +29,10 @@ class RunResult:
     name: str
     columns: list[str]  # "time" first
     rows: list = field(default_factory=list)  # one numpy row per output point
-    status: str = "ok"  # ok | failed
+    status: str = "ok"  # ok | failed | interrupted | terminated
     message: str = ""
     failed_at: float | None = None
+    stopped_at: float | None = None  # interrupted or terminated: the time of the last row
     steps_done: int = 0
     steps_total: int = 0
     wall_time: float = 0.0
@@ -42,7 +50,8 @@ class RunResult:
 
     @property
     def ok(self) -> bool:
-        return self.status == "ok"
+        """The run ended normally: at its stop time, or earlier because an FMU ended it (terminated)."""
+        return self.status in ("ok", "terminated")
 
     def simulated_time(self) -> float:
         return float(self.rows[-1][0] - self.rows[0][0]) if len(self.rows) > 1 else 0.0
@@ -60,18 +69,14 @@ def tool_versions() -> dict:
     return out
 
 
-def write(result: RunResult, out_dir: Path) -> None:
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    data = result.data
-    header = ",".join(result.columns)
-    np.savetxt(out_dir / "timeseries.csv", data, delimiter=",", header=header, comments="", fmt="%.17g")
+def _meta(result: RunResult) -> dict:
     sim = result.simulated_time()
-    meta = {
+    return {
         "name": result.name,
         "status": result.status,
         "message": result.message,
         "failed_at": result.failed_at,
+        "stopped_at": result.stopped_at,
         "steps_done": result.steps_done,
         "steps_total": result.steps_total,
         "wall_time_s": round(result.wall_time, 6),
@@ -79,4 +84,89 @@ def write(result: RunResult, out_dir: Path) -> None:
         **result.info,
         "versions": tool_versions(),
     }
-    (out_dir / "run.json").write_text(json.dumps(meta, indent=2, default=str) + "\n")
+
+
+def _replace_atomically(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_meta(result: RunResult, out_dir: Path) -> None:
+    _replace_atomically(Path(out_dir) / "run.json", json.dumps(_meta(result), indent=2, default=str) + "\n")
+
+
+def make_dir(out_dir: Path) -> Path:
+    """The results folder, created; InputError (exit 2) naming it if it cannot be created or written."""
+    from .errors import InputError
+
+    out_dir = Path(out_dir)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = out_dir / f".write-test.{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as e:
+        raise InputError(f"{out_dir}: cannot write the results folder: {e.strerror or e}") from None
+    return out_dir
+
+
+def write(result: RunResult, out_dir: Path) -> None:
+    """Write both files of a finished result at once (sweeps, or a run without a live writer)."""
+    out_dir = make_dir(out_dir)
+    header = ",".join(result.columns)
+    np.savetxt(out_dir / "timeseries.csv", result.data, delimiter=",", header=header, comments="", fmt="%.17g")
+    write_meta(result, out_dir)
+
+
+class LiveFiles:
+    """timeseries.csv and run.json of a run in progress.
+
+    `start` writes run.json ("running") and the CSV header; `add` keeps a row,
+    `tick` writes the rows kept once the last write is FLUSH_EVERY seconds old,
+    in one write of whole lines (the file never ends in half a row); `finish`
+    writes the rest and the final run.json.  A failed write is an OSError.
+    """
+
+    FLUSH_EVERY = 1.0
+
+    def __init__(self, out_dir: Path):
+        self.dir = make_dir(out_dir)
+        self.csv_path = self.dir / "timeseries.csv"
+        self._f = None
+        self._fmt = ""
+        self._pending: list[str] = []
+        self._due = 0.0
+
+    def start(self, result: RunResult) -> None:
+        write_meta(result, self.dir)
+        self._f = open(self.csv_path, "wb", buffering=0)
+        self._fmt = ",".join(["%.17g"] * len(result.columns)) + "\n"
+        self._pending = [",".join(result.columns) + "\n"]
+        self._write()
+
+    def add(self, row) -> None:
+        self._pending.append(self._fmt % tuple(row))
+
+    def tick(self, now: float) -> None:
+        """`now`: time.monotonic()."""
+        if now >= self._due:
+            self._write()
+
+    def _write(self) -> None:
+        if self._pending:
+            self._f.write("".join(self._pending).encode())
+            self._pending.clear()
+        self._due = time.monotonic() + self.FLUSH_EVERY
+
+    def finish(self, result: RunResult) -> None:
+        """The final files; a run that failed before its columns were known still gets them whole."""
+        if self._f is None:
+            write(result, self.dir)
+            return
+        try:
+            self._write()
+        finally:
+            self._f.close()
+            self._f = None
+        write_meta(result, self.dir)

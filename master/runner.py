@@ -3,7 +3,8 @@
 `run_scenario` is what `flapcosim run` calls and what other code (reports,
 sweeps, tests) uses.  Bad input raises InputError before any FMU steps; a
 failure during the run is caught, the rows computed so far are kept, and the
-result says where and why it stopped.
+result says where and why it stopped: failed (an FMU fault), interrupted (a
+signal, at the end of the current macro step) or terminated (an FMU ended it).
 """
 
 from __future__ import annotations
@@ -14,10 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
+from . import interrupt
 from .algorithm import Coupling
-from .errors import SimulationError
+from .budget import refuse_oversized
+from .errors import InputError, SimulationError, Terminated
+from .interrupt import stop_on_signals
 from .progress import Progress
-from .results import RunResult, write
+from .results import LiveFiles, RunResult
 from .scenario import Scenario, load
 from .system import System, describe, instantiate
 
@@ -70,9 +74,18 @@ def _recorder(system: System, coupling: Coupling):
 
 
 def run_scenario(sc: Scenario, out_dir: Path | None = None, progress: bool = False,
-                 log=None) -> RunResult:
+                 log=None, force: bool = True) -> RunResult:
+    """Run `sc`; with `out_dir`, write the results as the run goes (results.LiveFiles).
+
+    InputError before any FMU steps: bad input, an output folder that cannot be written, or (with
+    force=False, as `flapcosim run` without --force) a run too long or too large for the disk.
+    SIGINT/SIGTERM stop the run after the current macro step (status "interrupted").
+    """
     system = describe(sc)  # InputError: nothing has run yet
     exp = sc.experiment
+    files = None if out_dir is None else LiveFiles(out_dir)
+    if not force:
+        refuse_oversized(system, out_dir)
     result = RunResult(sc.name, ["time"], steps_total=exp.n_steps)
     result.info = {
         "scenario_file": str(sc.file),
@@ -84,43 +97,85 @@ def run_scenario(sc: Scenario, out_dir: Path | None = None, progress: bool = Fal
         "step": exp.step,
         "order": system.order,
     }
-    bar = Progress(exp.n_steps, sc.name, enabled=progress)
+    bar = Progress(exp.n_steps, sc.name, enabled=progress, span=(exp.start, exp.stop))
     wall0 = time.perf_counter()
     t = exp.start
-    try:
-        instantiate(system, log)
-        coupling = Coupling(system)
-        result.columns, record = _recorder(system, coupling)
-        for s in system.slaves.values():
-            s.enter_initialization_mode()
-        # connected outputs reach inputs before the first step, as libcosim, OMSimulator, PyFMI and Ecos do
-        coupling.exchange(t)
-        coupling.set_initial_inputs(t)
-        coupling.exchange(t)
-        for s in system.slaves.values():
-            s.exit_initialization_mode()
-        coupling.exchange(t)  # outputs may change when the FMUs leave initialisation
-        result.rows.append(record(t))
-        every = exp.output_every
-        for n in range(exp.n_steps):
-            coupling.macro_step(n)
-            result.steps_done = n + 1
-            if (n + 1) % every == 0 or n + 1 == exp.n_steps:
-                t = exp.start + (n + 1) * exp.step
-                result.rows.append(record(t))
-                bar.update(n + 1, f"t={t:.4g} s")
-        for s in system.slaves.values():
-            s.terminate()
-    except SimulationError as e:
-        result.status = "failed"
-        result.message = str(e)
-        result.failed_at = e.time if e.time is not None else exp.start + result.steps_done * exp.step
-    finally:
-        bar.close()
-        result.wall_time = time.perf_counter() - wall0
-        system.free()
-        if out_dir is not None:
-            write(result, out_dir)
+
+    def keep(row):
+        result.rows.append(row)
+        if files is not None:
+            files.add(row)
+
+    with stop_on_signals():
+        try:
+            result.status = "running"
+            instantiate(system, log)
+            coupling = Coupling(system)
+            result.columns, record = _recorder(system, coupling)
+            if files is not None:
+                files.start(result)
+            for s in system.slaves.values():
+                s.enter_initialization_mode()
+            # connected outputs reach inputs before the first step, as libcosim, OMSimulator, PyFMI and Ecos do
+            coupling.exchange(t)
+            coupling.set_initial_inputs(t)
+            coupling.exchange(t)
+            for s in system.slaves.values():
+                s.exit_initialization_mode()
+            coupling.exchange(t)  # outputs may change when the FMUs leave initialisation
+            keep(record(t))
+            every = exp.output_every
+            for n in range(exp.n_steps):
+                if interrupt.received() is not None:
+                    break
+                try:
+                    coupling.macro_step(n)
+                except Terminated as e:
+                    coupling.restore_step_start()  # the FMUs that stepped are ahead; the row is at t_n
+                    result.status, result.message = "terminated", str(e)
+                    result.info["terminated_by"] = e.instance
+                    break
+                result.steps_done = n + 1
+                if (n + 1) % every == 0 or n + 1 == exp.n_steps:
+                    keep(record(exp.start + (n + 1) * exp.step))
+                now = time.monotonic()
+                bar.update(n + 1, now)
+                if files is not None:
+                    files.tick(now)
+            t = exp.start + result.steps_done * exp.step
+            stopped_early = result.steps_done < exp.n_steps
+            if interrupt.received() is not None and result.status == "running" and stopped_early:
+                sig = interrupt.name(interrupt.received())
+                result.status, result.message = "interrupted", f"interrupted by {sig} at t={t:.9g} s"
+                result.info["signal"] = sig
+            if result.status != "running":
+                result.stopped_at = t
+                if result.rows[-1][0] != t:  # the last row the output interval did not keep
+                    keep(record(t))
+            for s in system.slaves.values():
+                s.terminate()
+            if result.status == "running":
+                result.status = "ok"
+        except SimulationError as e:
+            result.status = "failed"
+            result.message = str(e)
+            result.failed_at = e.time if e.time is not None else exp.start + result.steps_done * exp.step
+        except InputError as e:  # a parameter value the FMU refuses when it is set
+            result.status, result.message = "failed", str(e)
+            raise
+        except OSError as e:  # the results folder became unwritable (a full disk)
+            result.status = "failed"
+            result.message = f"{files.dir if files else 'results'}: cannot write: {e.strerror or e}"
+            result.failed_at = exp.start + result.steps_done * exp.step
+        finally:
+            bar.close()
+            result.wall_time = time.perf_counter() - wall0
+            system.free()
+            if files is not None:
+                try:
+                    files.finish(result)
+                except OSError as e:
+                    raise InputError(f"{files.dir}: cannot write the results: {e.strerror or e}") from None
     return result
 
 

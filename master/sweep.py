@@ -179,7 +179,7 @@ def run(a) -> int:
     try:
         for done, (i, row) in enumerate(results, 1):
             rows[todo[i]["id"]] = row
-            bar.update(done, f"{done}/{len(todo)} points")
+            bar.update(done, detail=f"{done}/{len(todo)} points")
     finally:
         bar.close()
         write_summary(out / "summary.csv", sweep, rows)

@@ -4,7 +4,10 @@
  *   T y' = u - y,   exact step for u held over the step:
  *   y(t+h) = u + (y(t) - u) exp(-h/T)
  *
- * Value references: 0 T (parameter), 1 y0 (parameter), 2 u (input), 3 y (output).
+ * Value references: 0 T (parameter), 1 y0 (parameter), 2 u (input), 3 y (output),
+ * 4 end_at, 5 discard_at (parameters for the master's tests, < 0: never): a step starting at
+ * or after end_at returns fmi2Discard and reports fmi2Terminated (the FMU ends the simulation,
+ * FMI 2.0 section 4.2.3); one starting at or after discard_at returns fmi2Discard without it.
  */
 #include <math.h>
 #include <stdio.h>
@@ -13,8 +16,8 @@
 #include "fmi2Functions.h"
 
 typedef struct {
-    double T, y0, u, y, time;
-    int initialized;
+    double T, y0, u, y, time, end_at, discard_at;
+    int initialized, terminated;
     fmi2CallbackFunctions cb;
     char name[128];
 } Lag;
@@ -35,7 +38,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     if (type != fmi2CoSimulation) return NULL;
     Lag *c = calloc(1, sizeof(Lag));
     if (!c) return NULL;
-    c->T = 0.1; c->y0 = 0.0;
+    c->T = 0.1; c->y0 = 0.0; c->end_at = -1; c->discard_at = -1;
     if (cb) c->cb = *cb;
     snprintf(c->name, sizeof c->name, "%s", name ? name : "lag");
     return c;
@@ -53,7 +56,10 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     l->initialized = 1; return fmi2OK;
 }
 fmi2Status fmi2Terminate(fmi2Component c) { return fmi2OK; }
-fmi2Status fmi2Reset(fmi2Component c) { Lag *l = c; l->T = 0.1; l->y0 = 0; l->u = 0; l->y = 0; l->initialized = 0; return fmi2OK; }
+fmi2Status fmi2Reset(fmi2Component c) {
+    Lag *l = c; l->T = 0.1; l->y0 = 0; l->u = 0; l->y = 0; l->end_at = -1; l->discard_at = -1;
+    l->initialized = 0; l->terminated = 0; return fmi2OK;
+}
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
     Lag *l = c;
@@ -63,6 +69,8 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         case 1: v[i] = l->y0; break;
         case 2: v[i] = l->u; break;
         case 3: v[i] = l->y; break;
+        case 4: v[i] = l->end_at; break;
+        case 5: v[i] = l->discard_at; break;
         default: return bad(l, "unknown value reference");
         }
     }
@@ -75,6 +83,8 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         case 0: l->T = v[i]; break;
         case 1: l->y0 = v[i]; break;
         case 2: l->u = v[i]; break;
+        case 4: l->end_at = v[i]; break;
+        case 5: l->discard_at = v[i]; break;
         default: return bad(l, "variable cannot be set");
         }
     }
@@ -107,6 +117,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     Lag *l = c;
     if (!l->initialized) return bad(l, "doStep before initialisation");
     if (!(h > 0)) return bad(l, "non-positive step");
+    if (l->end_at >= 0 && t >= l->end_at) { l->terminated = 1; return fmi2Discard; }
+    if (l->discard_at >= 0 && t >= l->discard_at) return fmi2Discard;
     l->y = l->u + (l->y - l->u) * exp(-h / l->T);
     l->time = t + h;
     return fmi2OK;
@@ -118,5 +130,8 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
     return fmi2Discard;
 }
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *v) { return fmi2Discard; }
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *v) { return fmi2Discard; }
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *v) {
+    if (s == fmi2Terminated) { *v = ((Lag *)c)->terminated; return fmi2OK; }
+    return fmi2Discard;
+}
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *v) { return fmi2Discard; }

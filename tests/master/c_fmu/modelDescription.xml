@@ -13,6 +13,8 @@
     <ScalarVariable name="y0" valueReference="1" causality="parameter" variability="fixed" description="initial output"><Real start="0" unit="N"/></ScalarVariable>
     <ScalarVariable name="u" valueReference="2" causality="input" variability="continuous" description="input (a displacement, read as a force demand by gain 1 N/m)"><Real start="0" unit="m"/></ScalarVariable>
     <ScalarVariable name="y" valueReference="3" causality="output" variability="continuous" initial="calculated" description="output"><Real unit="N"/></ScalarVariable>
+    <ScalarVariable name="end_at" valueReference="4" causality="parameter" variability="fixed" description="a step from this time on ends the simulation: Discard + fmi2Terminated (test aid; &lt;0 never)"><Real start="-1" unit="s"/></ScalarVariable>
+    <ScalarVariable name="discard_at" valueReference="5" causality="parameter" variability="fixed" description="a step from this time on returns Discard, not terminated (test aid; &lt;0 never)"><Real start="-1" unit="s"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs><Unknown index="4" dependencies=""/></Outputs>
