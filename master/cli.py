@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from . import interrupt
-from .errors import FlapcosimError, InputError
+from .errors import FlapcosimError, InputError, Interrupted
 
 
 class _Parser(argparse.ArgumentParser):
@@ -185,8 +185,9 @@ def main(argv=None) -> int:
         if debug:
             raise
         problems = getattr(e, "problems", None) or [str(e)]
+        kind = "" if isinstance(e, Interrupted) else "error: "
         for line in problems:
-            print(f"flapcosim: error: {line}", file=sys.stderr)
+            print(f"flapcosim: {kind}{line}", file=sys.stderr)
         return e.exit_code
     except KeyboardInterrupt:
         print("flapcosim: interrupted", file=sys.stderr)

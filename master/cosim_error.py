@@ -78,8 +78,9 @@ def _deviation(run, ref, last):
 
 def run_study(out: Path, workers=None, steps=STEPS) -> list[dict]:
     """Run the study, write DIR/cosim_error.json, DIR/report.md and DIR/figures; return the records."""
+    from . import interrupt, project_fmus
+    from .errors import Interrupted
     from .pool import JobFailed, run_jobs
-    from . import project_fmus
 
     out.mkdir(parents=True, exist_ok=True)
     for ident in ("EMA", "Linkage"):
@@ -91,6 +92,10 @@ def run_study(out: Path, workers=None, steps=STEPS) -> list[dict]:
         results[specs[i]] = r
         state = "failed" if isinstance(r, JobFailed) or not r["ok"] else f"{r['wall']:.1f} s"
         print(f"  [{len(results)}/{len(specs)}] {specs[i]}: {state}", file=sys.stderr)
+    if interrupt.received() is not None:
+        raise Interrupted(f"co-simulation error study interrupted by {interrupt.name(interrupt.received())}: "
+                          f"{len(results)} of {len(specs)} runs came back (the study does not resume)",
+                          interrupt.received())
     ref, ref9 = results[("mono", 1e-8)], results[("mono", 1e-9)]
     if isinstance(ref, JobFailed) or isinstance(ref9, JobFailed):
         from .errors import SimulationError

@@ -45,3 +45,11 @@ class Terminated(SimulationError):
         self.last_successful = last_successful
         at = "" if last_successful is None else f" (its last successful time {last_successful:.9g} s)"
         super().__init__(f"instance '{instance}' ended the simulation in the step from t={time:.9g} s{at}", time)
+
+
+class Interrupted(FlapcosimError):
+    """SIGINT or SIGTERM stopped a command between its steps or points; exit 128 + the signal's number."""
+
+    def __init__(self, message: str, signum: int):
+        self.exit_code = 128 + signum
+        super().__init__(message)

@@ -17,6 +17,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import interrupt
+from .errors import Interrupted
 from .ema import kernel as EK
 from .ema.dynamics import NX, V_N, X_N, derivatives
 from .ema.parameters import DEFAULTS as EMA_DEFAULTS
@@ -158,6 +160,8 @@ def simulate(path, overrides=(), stop_time=None, rtol=RTOL, record_every=1):
     record(t)
     for i in range(n):
         t_i = sc.experiment.start + i * ts
+        if interrupt.received() is not None:  # SIGINT/SIGTERM under stop_on_signals: stop at a sample
+            raise Interrupted(f"monolithic reference interrupted at t = {t_i:g} s", interrupt.received())
         EK.controller_sample(z[:NX], d, k, _signal_value(cmd, t_i), z[NX + S], p, 0)
         t_next = sc.experiment.start + (i + 1) * ts
         u_load = _signal_value(load_spec, t_i)

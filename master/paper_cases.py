@@ -58,15 +58,45 @@ def run_case(job: tuple) -> dict:
     name, path, out_dir, overrides, stop_time, step = job
     res = run_file(path, out_dir=None if out_dir is None else Path(out_dir) / name,
                    overrides=overrides, stop_time=stop_time, step=step)
-    sc = res.info["scenario"]
-    inputs = sc.get("inputs", {})
+    return _case_dict(name, res.info["scenario"], res.columns, res.data, res.ok, res.message, res.wall_time)
+
+
+def _case_dict(name, scenario: dict, columns: list[str], data, ok: bool, message: str, wall: float) -> dict:
+    inputs = scenario.get("inputs", {})
     drive = inputs.get("ema.position_command") or inputs.get("linkage.nut_velocity")
-    out = {"name": name, "ok": res.ok, "message": res.message, "wall_time": res.wall_time,
-           "frequency": float(drive["frequency"]), "time": res["time"]}
+    out = {"name": name, "ok": ok, "message": message, "wall_time": wall,
+           "frequency": float(drive["frequency"]), "time": data[:, 0]}
     for c in COLUMNS:
-        if c in res.columns:
-            out[c] = res[c]
+        if c in columns:
+            out[c] = data[:, columns.index(c)]
     return out
+
+
+def load_done(name: str, path: Path, runs_dir: Path, stop_time=None) -> dict | None:
+    """What run_case returned for a case already run into runs_dir/<name> with the same resolved
+    scenario and FMU files (`report paper --resume`), or None."""
+    import json
+
+    from .fmi import sha256_of
+    from .scenario import load
+    from .sweep import read_timeseries
+    from .system import resolve_fmu
+
+    run = runs_dir / name
+    try:
+        meta = json.loads((run / "run.json").read_text())
+        if meta.get("status") != "ok":
+            return None
+        sc = load(path, (), stop_time)
+        if json.loads(json.dumps(sc.resolved, default=str)) != meta.get("scenario"):
+            return None
+        for inst, spec in sc.fmus.items():
+            if sha256_of(resolve_fmu(spec["fmu"], name)) != meta["fmus"][inst]["sha256"]:
+                return None
+        columns, data = read_timeseries(run / "timeseries.csv")
+    except (OSError, ValueError, KeyError, TypeError):  # missing, half-written or foreign files: run it again
+        return None
+    return _case_dict(name, sc.resolved, columns, data, True, "", meta.get("wall_time_s") or 0.0)
 
 
 @dataclass

@@ -8,15 +8,22 @@ must not have loaded FMUs before it forks.
 A job that raises gives its exception back as the result; a worker that dies
 (a crash inside an FMU) fails only the job it was running: the pool is
 restarted for the jobs that had not finished.
+
+Under interrupt.stop_on_signals() a SIGINT or SIGTERM stops the pool: jobs not
+started are dropped, the signal is forwarded to the workers (a scheduler's
+SIGTERM reaches only this process), whose runs stop at their current macro
+step and come back as results; then the iteration ends.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, CancelledError, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Callable, Iterable, Iterator
+
+from . import interrupt
 
 
 class JobFailed(Exception):
@@ -44,22 +51,33 @@ def run_jobs(fn: Callable, args: Iterable, workers: int | None = None) -> Iterat
     workers = max(1, min(workers or default_workers(), len(args) or 1))
     if workers == 1:
         for i, a in enumerate(args):
+            if interrupt.received() is not None:
+                return
             yield i, _run(fn, a)
         return
     todo = dict(enumerate(args))
     ctx = multiprocessing.get_context("fork")
+    forwarded = False
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
         futures = {ex.submit(_run, fn, a): i for i, a in todo.items()}
         pending = set(futures)
         while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            if interrupt.received() is not None and not forwarded:
+                forwarded = True
+                for fut in pending:
+                    fut.cancel()  # only those not started yet
+                for p in multiprocessing.active_children():
+                    os.kill(p.pid, interrupt.received())
             for fut in done:
                 try:
                     result = fut.result()
-                except BrokenProcessPool:
-                    continue  # a worker died: its job and the unfinished ones are redone below
+                except (BrokenProcessPool, CancelledError):
+                    continue  # dropped after a signal, or a worker died: then its job and the unfinished ones are redone below
                 todo.pop(futures[fut])
                 yield futures[fut], result
+    if interrupt.received() is not None:
+        return
     # which job killed its worker is unknown: redo each unfinished job in a process of its own
     for i, a in list(todo.items()):
         with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as ex:

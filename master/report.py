@@ -30,11 +30,20 @@ def add_arguments(p) -> None:
     p.add_argument("--cases", help="paper: a comma-separated subset of the cases (the report covers what they allow)")
     p.add_argument("--stop-time", type=float, help="paper: override every case's stop time (quick checks only)")
     p.add_argument("--no-figures", action="store_true", help="paper: skip the figures")
+    p.add_argument("--resume", action="store_true",
+                   help="paper: reuse the cases in DIR/runs already run with the same scenario and FMUs")
     p.add_argument("--no-cosim-error", action="store_true",
                    help="paper: skip the co-simulation error study (it runs with every full report, into DIR/cosim-error)")
 
 
 def run(a) -> int:
+    from .interrupt import stop_on_signals
+
+    with stop_on_signals():  # before the workers fork: they inherit it
+        return _run(a)
+
+
+def _run(a) -> int:
     if a.workers is not None and a.workers < 1:
         raise InputError(f"flapcosim report: --workers must be >= 1, got {a.workers}")
     if a.which == "cosim-error":
@@ -66,10 +75,12 @@ def _cost(name: str) -> int:
 
 
 def run_cases(names: list[str], out_dir: Path | None, workers: int | None, stop_time=None,
-              progress=True) -> dict:
-    """Run the cases in worker processes; return name -> Series.  Raises InputError for unknown ones."""
-    from . import project_fmus
-    from .paper_cases import Series, case_path, run_case
+              progress=True, resume=False) -> dict:
+    """Run the cases in worker processes; return name -> Series.  Raises InputError for unknown ones,
+    Interrupted after SIGINT/SIGTERM (the finished cases' runs are kept for --resume)."""
+    from . import interrupt, project_fmus
+    from .errors import Interrupted
+    from .paper_cases import Series, case_path, load_done, run_case
     from .pool import JobFailed, run_jobs
 
     paths = {n: case_path(n) for n in names}
@@ -78,11 +89,18 @@ def run_cases(names: list[str], out_dir: Path | None, workers: int | None, stop_
         raise InputError(*(f"flapcosim report: no such case: {m}" for m in missing))
     for ident in ("EMA", "Linkage"):  # build once, before the workers fork (they would race)
         project_fmus.ensure(ident)
-    jobs = [(n, str(paths[n]), None if out_dir is None else str(out_dir / "runs"), (), stop_time, None)
-            for n in names]
+    runs = None if out_dir is None else out_dir / "runs"
     series, failed = {}, []
+    for n in names if resume and runs is not None else ():
+        done = load_done(n, paths[n], runs, stop_time)
+        if done is not None:
+            series[n] = Series.from_run(done)
+    if series and progress:
+        print(f"  {len(series)} cases already done in {runs}", file=sys.stderr)
+    todo = [n for n in names if n not in series]
+    jobs = [(n, str(paths[n]), None if runs is None else str(runs), (), stop_time, None) for n in todo]
     for i, r in run_jobs(run_case, jobs, workers):
-        name = names[i]
+        name = todo[i]
         if isinstance(r, JobFailed):
             failed.append(f"{name}: {r}")
         elif not r["ok"]:
@@ -93,6 +111,11 @@ def run_cases(names: list[str], out_dir: Path | None, workers: int | None, stop_
             done = len(series) + len(failed)
             print(f"  [{done}/{len(names)}] {name}: "
                   f"{'failed' if name not in series else f'{series[name].wall_time:.1f} s'}", file=sys.stderr)
+    sig = interrupt.received()
+    if sig is not None:
+        kept = "" if runs is None else f" (kept in {runs}; --resume continues)"
+        raise Interrupted(f"report interrupted by {interrupt.name(sig)}: {len(series)} of {len(names)} cases "
+                          f"finished{kept}", sig)
     if failed:
         from .errors import SimulationError
 
@@ -137,7 +160,7 @@ def _paper(a) -> int:
     out.mkdir(parents=True, exist_ok=True)
     names = sorted(_needed(cases), key=_cost, reverse=True)  # the slowest first: the pool ends sooner
     print(f"flapcosim report paper: {len(names)} cases on {a.workers or 'all'} workers", file=sys.stderr)
-    S = run_cases(names, out, a.workers, a.stop_time)
+    S = run_cases(names, out, a.workers, a.stop_time, resume=a.resume)
     cosim = None
     if not (a.cases or a.stop_time is not None or a.no_cosim_error):  # a full report says what coupling costs
         from .cosim_error import run_study
@@ -214,7 +237,7 @@ def _one_case(a) -> int:
     """Run one case (and the ideals its cells use); print its cells next to the paper's."""
     name = a.case.replace("-", "_")
     out = Path(a.out) if a.out else None
-    S = run_cases(_needed([name]), out, a.workers, a.stop_time, progress=False)
+    S = run_cases(_needed([name]), out, a.workers, a.stop_time, progress=False, resume=a.resume)
     rows = [(c, r) for c, r in cell_records(S) if c.case == name]
     s = S[name]
     print(f"{name}: {s.t[-1]:g} s simulated in {s.wall_time:.1f} s wall")

@@ -8,7 +8,9 @@ DIR/points/<id>/     the point's timeseries.csv and run.json; run.json holds
 DIR/plots/*.png      with --plot
 
 A point that fails is recorded with its error and the others go on; the exit
-code is 1 if any point failed.  The file format is in sweep_file.py and
+code is 1 if any point failed.  SIGINT or SIGTERM stops the points in flight at
+their current macro step (status "interrupted"), writes the summary with every
+finished point and exits 130 / 143; --resume then runs what is left.  The file format is in sweep_file.py and
 docs/sweeps.md.
 """
 
@@ -65,7 +67,7 @@ def run_point(job: dict) -> dict:
     values, message = {}, res.message
     if res.ok:
         values, message = compute_metrics(job["metrics"], res.columns, res.data)
-    status = "ok" if res.ok and not message else "failed"
+    status = "interrupted" if res.status == "interrupted" else "ok" if res.ok and not message else "failed"
     res.info["sweep_point"] = {"id": job["id"], "parameters": job["params"], "hash": job["hash"],
                                "metrics": values}
     write(res, Path(job["out"]))
@@ -100,7 +102,7 @@ def reused_row(job: dict) -> dict | None:
         meta = json.loads((pdir / "run.json").read_text())
     except (FileNotFoundError, json.JSONDecodeError):
         return None
-    if meta.get("status") != "ok" or (meta.get("sweep_point") or {}).get("hash") != job["hash"]:
+    if meta.get("status") not in ("ok", "terminated") or (meta.get("sweep_point") or {}).get("hash") != job["hash"]:
         return None
     if not (pdir / "timeseries.csv").is_file():
         return None
@@ -148,6 +150,15 @@ def _local(jobs: list[dict], workers: int | None):
 
 
 def run(a) -> int:
+    from .interrupt import stop_on_signals
+
+    with stop_on_signals():  # before the workers fork: they inherit it
+        return _run(a)
+
+
+def _run(a) -> int:
+    from . import interrupt
+    from .errors import Interrupted
     from .progress import Progress
     from .sweep_file import load_sweep
 
@@ -180,10 +191,17 @@ def run(a) -> int:
         for done, (i, row) in enumerate(results, 1):
             rows[todo[i]["id"]] = row
             bar.update(done, detail=f"{done}/{len(todo)} points")
+            if interrupt.received() is not None and a.scheduler:
+                break  # local workers stop and report their points (pool.py); Dask's go on, unwatched
     finally:
         bar.close()
         write_summary(out / "summary.csv", sweep, rows)
 
+    sig = interrupt.received()
+    if sig is not None:
+        finished = sum(r["status"] != "interrupted" for r in rows.values())
+        raise Interrupted(f"sweep interrupted by {interrupt.name(sig)}: {finished} of {len(jobs)} points finished "
+                          f"(summary in {out / 'summary.csv'}); --resume runs the rest", sig)
     failed = [r for r in rows.values() if r["status"] != "ok"]
     for r in failed:
         print(f"flapcosim: sweep point {r['id']} failed: {r['message']}", file=sys.stderr)
