@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from . import interrupt
-from .errors import FlapcosimError, InputError, Interrupted
+from .errors import FlapcosimError, InputError, Interrupted, one_line
 
 
 class _Parser(argparse.ArgumentParser):
@@ -41,7 +41,7 @@ def cmd_run(a) -> int:
     out = Path(a.out) if a.out else Path("results") / sc.name
     res = run_scenario(sc, out, progress=not a.quiet, log=None if a.quiet else stderr_log, force=a.force)
     if res.status == "interrupted":
-        print(f"flapcosim: {res.message}; results up to there in {out}", file=sys.stderr)
+        print(f"flapcosim: {one_line(res.message)}; results up to there in {out}", file=sys.stderr)
         return interrupt.exit_code(signal.Signals[res.info["signal"]])
     if res.ok:
         if not a.quiet:
@@ -50,7 +50,7 @@ def cmd_run(a) -> int:
             print(f"{sc.name}: {res.steps_done} steps of {sc.experiment.step:g} s in {res.wall_time:.2f} s "
                   f"(real-time factor {rtf:.3g}){ended}; results in {out}")
         return 0
-    print(f"flapcosim: simulation failed: {res.message} (results up to t={res.failed_at:.9g} s in {out})",
+    print(f"flapcosim: simulation failed: {one_line(res.message)} (results up to t={res.failed_at:.9g} s in {out})",
           file=sys.stderr)
     return 1
 
@@ -187,7 +187,7 @@ def main(argv=None) -> int:
         problems = getattr(e, "problems", None) or [str(e)]
         kind = "" if isinstance(e, Interrupted) else "error: "
         for line in problems:
-            print(f"flapcosim: {kind}{line}", file=sys.stderr)
+            print(f"flapcosim: {kind}{one_line(line)}", file=sys.stderr)
         return e.exit_code
     except KeyboardInterrupt:
         print("flapcosim: interrupted", file=sys.stderr)
@@ -195,7 +195,8 @@ def main(argv=None) -> int:
     except Exception as e:  # a bug of ours: still one line, the traceback on request
         if debug:
             raise
-        print(f"flapcosim: internal error: {type(e).__name__}: {e} (--debug shows the traceback)", file=sys.stderr)
+        print(f"flapcosim: internal error: {type(e).__name__}: {one_line(str(e))} (--debug shows the traceback)",
+              file=sys.stderr)
         return 1
 
 

@@ -1,5 +1,14 @@
 """The two kinds of failure a user sees, and the exit codes they map to."""
 
+import unicodedata
+
+
+def one_line(text: str) -> str:
+    """`text` with line breaks and other control characters escaped (a key or an FMU name may hold
+    them): every message the CLI prints stays on one line."""
+    return "".join(c if unicodedata.category(c)[0] != "C" and c not in "\u2028\u2029" else
+                   c.encode("unicode_escape").decode() for c in text)
+
 
 class FlapcosimError(Exception):
     """Base of the errors the CLI reports as one line, without a traceback."""

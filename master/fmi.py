@@ -21,6 +21,8 @@ import hashlib
 import os
 import shutil
 import tempfile
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -74,8 +76,6 @@ def sha256_of(path: Path) -> str:
 
 def read_model(path: Path) -> ModelInfo:
     """Read and check an FMU file; InputError if it is not a usable FMI 2.0 CS FMU."""
-    import zipfile
-
     from fmpy import read_model_description
 
     path = Path(path)
@@ -121,7 +121,6 @@ def read_model(path: Path) -> ModelInfo:
 def _sampled_inputs(path: Path) -> tuple[str, ...]:
     """Inputs with the flapcosim annotation <Tool name="flapcosim"><SampledInput/> (fmpy does not read
     annotations); a third-party FMU has none."""
-    import zipfile
     from xml.etree import ElementTree as ET
 
     from .fmubuild import ANNOTATION_TOOL, SAMPLED_TAG
@@ -147,7 +146,11 @@ def extracted(info: ModelInfo) -> Path:
     if not (target / "modelDescription.xml").is_file():
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=".x-", dir=target.parent))
-        extract(str(info.path), str(tmp))
+        try:
+            extract(str(info.path), str(tmp))
+        except (zipfile.BadZipFile, zlib.error, EOFError, NotImplementedError, ValueError) as e:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise InputError(f"{info.path}: damaged FMU archive: {e}") from None
         try:
             os.rename(tmp, target)
         except OSError:  # another process won the race: use its copy

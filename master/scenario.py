@@ -45,16 +45,38 @@ def close(word: str, options) -> str:
     return f" (did you mean {', '.join(repr(x) for x in m)}?)" if m else ""
 
 
+MAX_DEPTH = 32  # tables and arrays within each other: a scenario needs 5; far deeper ones exhaust the stack
+
+
 def read_toml(path: Path) -> dict:
     try:
         with open(path, "rb") as f:
-            return tomllib.load(f)
+            data = tomllib.load(f)
     except FileNotFoundError:
         raise InputError(f"{path}: no such scenario file") from None
     except tomllib.TOMLDecodeError as e:
         raise InputError(f"{path}: malformed TOML: {e}") from None
+    except RecursionError:
+        raise InputError(f"{path}: nested more than {MAX_DEPTH} levels deep") from None
+    except UnicodeDecodeError as e:
+        raise InputError(f"{path}: not UTF-8 text: {e.reason} at byte {e.start}") from None
     except OSError as e:
         raise InputError(f"{path}: cannot read: {e.strerror}") from None
+    deep = _too_deep(data, ())
+    if deep is not None:
+        raise InputError(f"{path}: {key_path(*deep[:3])}...: nested more than {MAX_DEPTH} levels deep")
+    return data
+
+
+def _too_deep(node, where: tuple) -> tuple | None:
+    if len(where) > MAX_DEPTH:
+        return where
+    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+    for k, v in items:
+        found = _too_deep(v, where + (k if isinstance(k, str) else f"[{k}]",))
+        if found is not None:
+            return found
+    return None
 
 
 def deep_merge(base: dict, over: dict) -> dict:
@@ -82,7 +104,8 @@ def load_raw(path: Path, _seen=()) -> dict:
     if path in _seen:
         raise InputError(f"{path}: extends: circular ({' -> '.join(p.name for p in _seen + (path,))})")
     data = read_toml(path)
-    for inst, spec in (data.get("fmus") or {}).items():
+    fmus = data.get("fmus")
+    for inst, spec in (fmus.items() if isinstance(fmus, dict) else ()):
         if isinstance(spec, dict) and isinstance(spec.get("fmu"), str) and is_fmu_path(spec["fmu"]):
             spec["fmu"] = str((path.parent / spec["fmu"]).resolve())
     ext = data.pop("extends", None)
@@ -127,13 +150,16 @@ def split_override_key(key: str) -> list[str]:
 
 def apply_override(data: dict, key: str, value) -> None:
     parts = split_override_key(key)
-    if parts[0] == "fmus" and parts[1] not in (data.get("fmus") or {}):
-        raise InputError(f"override '{key}': no instance '{parts[1]}'{close(parts[1], data.get('fmus') or {})}")
-    if parts[0] == "inputs" and parts[1] not in (data.get("inputs") or {}):
-        raise InputError(f"override '{key}': no master input '{parts[1]}'{close(parts[1], data.get('inputs') or {})}")
+    fmus, inputs = (v if isinstance(v, dict) else {} for v in (data.get("fmus"), data.get("inputs")))
+    if parts[0] == "fmus" and parts[1] not in fmus:
+        raise InputError(f"override '{key}': no instance '{parts[1]}'{close(parts[1], fmus)}")
+    if parts[0] == "inputs" and parts[1] not in inputs:
+        raise InputError(f"override '{key}': no master input '{parts[1]}'{close(parts[1], inputs)}")
     node = data
-    for p in parts[:-1]:
+    for i, p in enumerate(parts[:-1]):
         node = node.setdefault(p, {})
+        if not isinstance(node, dict):
+            raise InputError(f"override '{key}': {key_path(*parts[:i + 1])} is not a table")
     node[parts[-1]] = value
 
 

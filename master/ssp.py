@@ -175,6 +175,7 @@ def _extract(path: Path) -> Path:
     import os
     import shutil
     import tempfile
+    import zlib
 
     from .project_fmus import cache_dir
 
@@ -183,11 +184,18 @@ def _extract(path: Path) -> Path:
     if not (target / SSD).is_file():
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=".x-", dir=target.parent))
-        with zipfile.ZipFile(path) as z:
-            for name in z.namelist():
-                if name.startswith("/") or ".." in Path(name).parts:
-                    raise InputError(f"{path}: unsafe member name {name!r}")
-            z.extractall(tmp)
+        try:
+            with zipfile.ZipFile(path) as z:
+                for name in z.namelist():
+                    if name.startswith("/") or ".." in Path(name).parts:
+                        raise InputError(f"{path}: unsafe member name {name!r}")
+                z.extractall(tmp)
+        except (zipfile.BadZipFile, zlib.error, EOFError, NotImplementedError, ValueError) as e:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise InputError(f"{path}: damaged SSP package: {e}") from None
+        except InputError:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
         try:
             os.rename(tmp, target)
         except OSError:  # another process won the race

@@ -22,7 +22,7 @@ import sys
 import time
 from pathlib import Path
 
-from .errors import FlapcosimError, InputError
+from .errors import FlapcosimError, InputError, one_line
 
 
 def add_arguments(p) -> None:
@@ -204,7 +204,7 @@ def _run(a) -> int:
                           f"(summary in {out / 'summary.csv'}); --resume runs the rest", sig)
     failed = [r for r in rows.values() if r["status"] != "ok"]
     for r in failed:
-        print(f"flapcosim: sweep point {r['id']} failed: {r['message']}", file=sys.stderr)
+        print(f"flapcosim: sweep point {r['id']} failed: {one_line(str(r['message']))}", file=sys.stderr)
     if a.plot:
         from .sweep_plot import plot_sweep
 
