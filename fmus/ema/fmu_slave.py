@@ -5,10 +5,12 @@ flap_ema.parameters is an FMI parameter with its unit; `inverter.model` (Integer
 average-value (0) or switching (1) inverter.
 """
 
+import functools
 import math
 import pickle
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Status
 
 from flap_ema.kernel import Y_NAMES
 from flap_ema.model import EmaModel
@@ -42,6 +44,27 @@ FEEDTHROUGH = {}
 SAMPLED_INPUTS = ("position_command", "rod_position")
 
 
+MAX_STEP = 1e3  # s
+
+
+def step_problem(phase: str, t: float, h: float, t_stop: float, inputs: dict) -> str | None:
+    """Why fmi2DoStep(t, h) cannot be done, or None."""
+    if phase != "stepping":
+        return f"the FMU is in its {phase} state (fmi2DoStep needs fmi2ExitInitializationMode, and not fmi2Terminate)"
+    if not (math.isfinite(h) and h > 0):
+        return f"step size {h!r} s: must be positive and finite"
+    if h > MAX_STEP:
+        return f"step size {h!r} s: longer than {MAX_STEP:g} s (the model steps in microseconds: it would not return)"
+    if not math.isfinite(t):
+        return f"communication point {t!r} s is not finite"
+    if t + h > t_stop + 1e-9 * max(1.0, abs(t_stop)):
+        return f"the step ends at {t + h!r} s, after the stop time {t_stop!r} s"
+    bad = [n for n, v in inputs.items() if not math.isfinite(v)]
+    if bad:
+        return f"input(s) not finite: {', '.join(bad)}"
+    return None
+
+
 class EMA(Fmi2Slave):
     author = "flapcosim"
     description = "Direct-drive EMA: PMSM (id=0), position/speed/current cascade, SVPWM inverter, roller screw, anchorage"
@@ -55,6 +78,9 @@ class EMA(Fmi2Slave):
         self.model = EmaModel()
         self.inputs = {n: 0.0 for n, _, _ in INPUTS}
         self.t0 = 0.0
+        self.t_stop = math.inf
+        # FMI 2.0 CS state, for refusing calls out of order: instantiated, initialization, stepping, terminated
+        self.phase = "instantiated"
         par = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
         for p in PARAMETERS:
             self.register_variable(
@@ -79,25 +105,51 @@ class EMA(Fmi2Slave):
 
     def _param_setter(self, name):
         def setter(value):
-            self.model.parameters[name] = float(value)
+            if self._settable(name, parameter=True):
+                self.model.parameters[name] = float(value)
         return setter
 
     def _set_inverter_model(self, value):
-        self.model.inverter_model = int(value)
+        if self._settable("inverter.model", parameter=True):
+            self.model.inverter_model = int(value)
+
+    def _settable(self, name, parameter=False) -> bool:
+        """Whether `name` may be set now; if not, the value is ignored and the reason logged (a setter
+        never raises: see the end of this file)."""
+        if self.phase == "terminated":
+            why = "after fmi2Terminate"
+        elif parameter and self.phase == "stepping":
+            why = "after initialisation: it is a fixed parameter"
+        else:
+            return True
+        self.log(f"fmi2Set: {name} cannot be set {why} (value ignored)", Fmi2Status.error)
+        return False
 
     def _input_getter(self, name):
         return lambda: self.inputs[name]
 
     def _input_setter(self, name):
         def setter(value):
-            self.inputs[name] = float(value)
+            if self._settable(name):
+                self.inputs[name] = float(value)
         return setter
 
     def _output_getter(self, i):
         return lambda: float(self.model.y[i])
 
     def setup_experiment(self, start_time, stop_time, tolerance):
+        if self._out_of_order("fmi2SetupExperiment", ("instantiated",)):
+            return
         self.t0 = float(start_time)
+        self.t_stop = math.inf if stop_time is None else float(stop_time)
+
+    def _out_of_order(self, function, phases) -> bool:
+        """A life-cycle call in a state that does not allow it: logged and ignored (raising gives
+        fmi2Fatal, and exceptions are what pythonfmu handles worst: see the end of this file)."""
+        if self.phase in phases:
+            return False
+        self.log(f"{function} ignored: not allowed in the {self.phase} state", Fmi2Status.error)
+        return True
 
     def _initialize(self):
         # the range checks of flap_ema.parameters let a NaN through (every comparison is false)
@@ -107,20 +159,39 @@ class EMA(Fmi2Slave):
         self.model.initialize(self.t0)
 
     def enter_initialization_mode(self):
+        if self._out_of_order("fmi2EnterInitializationMode", ("instantiated",)):
+            return
         self._initialize()  # compiles the kernel (cached) on first use
+        self.phase = "initialization"
 
     def exit_initialization_mode(self):
+        if self._out_of_order("fmi2ExitInitializationMode", ("initialization",)):
+            return
         self._initialize()  # parameters may have been set during initialization
+        self.phase = "stepping"
+
+    def terminate(self):
+        self.phase = "terminated"
 
     def do_step(self, current_time, step_size):
+        why = step_problem(self.phase, current_time, step_size, self.t_stop, self.inputs)
+        if why:  # fmi2Discard with the reason: the kernel would hang on a NaN step, or step a model not set up
+            self.log(f"fmi2DoStep refused: {why}", Fmi2Status.discard)
+            return False
         i = self.inputs
-        return self.model.step(current_time, step_size, i["position_command"], i["rod_position"], i["rod_force"])
+        if self.model.step(current_time, step_size, i["position_command"], i["rod_position"], i["rod_force"]):
+            return True
+        self.log(f"fmi2DoStep: the state is not finite after the step from t={current_time!r} s", Fmi2Status.discard)
+        return False
 
     def _get_fmu_state(self):
-        return {"model": self.model.get_state(), "inputs": dict(self.inputs), "t0": self.t0}
+        # before initialisation the model has no state yet (FMI allows the call: nothing to copy)
+        model = None if self.model.x is None else self.model.get_state()
+        return {"model": model, "inputs": dict(self.inputs), "t0": self.t0}
 
     def _set_fmu_state(self, state):
-        self.model.set_state(state["model"])
+        if state["model"] is not None:
+            self.model.set_state(state["model"])
         self.inputs = dict(state["inputs"])
         self.t0 = state["t0"]
 
@@ -131,3 +202,26 @@ class EMA(Fmi2Slave):
     @staticmethod
     def _fmu_state_from_bytes(state):
         return pickle.loads(state)
+
+
+# pythonfmu 0.7.0 crashes the host after a few exceptions from a slave's setters (found by
+# tests/fuzz/test_fuzz_fmi.py: five refused fmi2SetReal calls, then a segfault at the next
+# fmi2Instantiate; sys.getrefcount shows the slave and its class losing a reference per exception).
+# So the setters and do_step never raise: what they refuse is a logged error (a set is then
+# ignored, as pythonfmu has no fmi2Error; a step is fmi2Discard).
+REFUSING = ("do_step", "set_integer", "set_real", "set_boolean", "set_string")
+
+
+def _refusing(method):
+    @functools.wraps(method)
+    def call(self, *args):
+        try:
+            return method(self, *args)
+        except Exception as e:
+            self.log(f"{method.__name__} refused: {type(e).__name__}: {e}", Fmi2Status.error)
+            return False
+    return call
+
+
+for _name in REFUSING:
+    setattr(EMA, _name, _refusing(getattr(EMA, _name)))

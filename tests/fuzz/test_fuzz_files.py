@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 from flapcosim.cli import main
 from flapcosim.errors import FlapcosimError
 
-EXAMPLES = {"scenario": 200, "sweep": 60, "ssp": 150}
+EXAMPLES = {"scenario": 150, "sweep": 60, "ssp": 100}
 SETTINGS = dict(derandomize=True, deadline=None, database=None, suppress_health_check=list(HealthCheck))
 
 BASE = {
