@@ -204,9 +204,12 @@ def test_base_files_are_valid(work):
 
 
 def test_mutated_scenarios(work):
+    seen = []
+
     @settings(max_examples=EXAMPLES["scenario"], **SETTINGS)
     @given(st.data())
     def check(data):
+        seen.append(1)
         path = work / "s.toml"
         mutated = mutate(BASE, data.draw)
         body = dump(mutated)
@@ -223,14 +226,18 @@ def test_mutated_scenarios(work):
         run_and_check(path, work / "out")
 
     check()
+    assert len(seen) >= EXAMPLES["scenario"]  # the budget was spent on examples, none skipped
 
 
 def test_mutated_sweep_files(work):
     from flapcosim.sweep_file import load_sweep
 
+    seen = []
+
     @settings(max_examples=EXAMPLES["sweep"], **SETTINGS)
     @given(st.data())
     def check(data):
+        seen.append(1)
         path = work / "sw.toml"
         mutated = mutate({**BASE, "sweep": SWEEP}, data.draw)
         body = dump(mutated)
@@ -248,6 +255,7 @@ def test_mutated_sweep_files(work):
             assert_clean(code, err, f"sweep {body[:2000]!r}")
 
     check()
+    assert len(seen) >= EXAMPLES["sweep"]
 
 
 @pytest.fixture(scope="module")
@@ -268,9 +276,12 @@ def test_mutated_ssp_packages(work, ssp_package):
     ssd = members["SystemStructure.ssd"].decode()
     raw = ssp_package.read_bytes()
 
+    seen = []
+
     @settings(max_examples=EXAMPLES["ssp"], **SETTINGS)
     @given(st.data())
     def check(data):
+        seen.append(1)
         path = work / "m.ssp"
         kind = data.draw(st.sampled_from(["xml", "xml", "attribute", "truncate", "bytes", "member"]))
         if kind == "truncate":
@@ -305,6 +316,7 @@ def test_mutated_ssp_packages(work, ssp_package):
         assert_clean(code, err, f"check {kind} SSP")
 
     check()
+    assert len(seen) >= EXAMPLES["ssp"]
 
 
 def test_cli_in_a_real_process(work, ssp_package):

@@ -206,4 +206,4 @@ def test_random_fmi_call_sequences_get_a_status_and_a_reason_never_a_crash_or_ha
             state["restored"] = state.get("restored") or c[0] == "setFMUstate"
 
     check()
-    print(f"{ident}: {len(examples)} sequences, {sum(examples)} FMI calls")
+    assert len(examples) >= EXAMPLES[ident]  # the budget was spent on sequences, none skipped
