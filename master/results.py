@@ -122,7 +122,7 @@ def write(result: RunResult, out_dir: Path) -> None:
 class LiveFiles:
     """timeseries.csv and run.json of a run in progress.
 
-    `start` writes run.json ("running") and the CSV header; `add` keeps a row,
+    `running` writes run.json ("running"), `start` the CSV header; `add` keeps a row,
     `tick` writes the rows kept once the last write is FLUSH_EVERY seconds old,
     in one write of whole lines (the file never ends in half a row); `finish`
     writes the rest and the final run.json.  A failed write is an OSError.
@@ -138,8 +138,10 @@ class LiveFiles:
         self._pending: list[str] = []
         self._due = 0.0
 
-    def start(self, result: RunResult) -> None:
+    def running(self, result: RunResult) -> None:
         write_meta(result, self.dir)
+
+    def start(self, result: RunResult) -> None:
         self._f = open(self.csv_path, "wb", buffering=0)
         self._fmt = ",".join(["%.17g"] * len(result.columns)) + "\n"
         self._pending = [",".join(result.columns) + "\n"]

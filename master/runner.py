@@ -109,6 +109,8 @@ def run_scenario(sc: Scenario, out_dir: Path | None = None, progress: bool = Fal
     with stop_on_signals():
         try:
             result.status = "running"
+            if files is not None:
+                files.running(result)  # before the FMUs load: that alone can take seconds
             instantiate(system, log)
             coupling = Coupling(system)
             result.columns, record = _recorder(system, coupling)
