@@ -9,15 +9,13 @@ crashes the process or hangs, the parent sees it: that is what the tests look fo
 """
 
 import json
-import math
+import os
 import sys
 
-from fmpy import extract, read_model_description
+from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-
-CALLS = ("setupExperiment", "enterInitializationMode", "exitInitializationMode", "setReal", "getReal",
-         "doStep", "terminate", "reset", "getFMUstate", "setFMUstate")
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 
 def main(path):
@@ -31,9 +29,6 @@ def main(path):
 
     callbacks = fmi2CallbackFunctions()
     callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-    from fmpy import calloc, free
-    from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
-
     callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     reply = sys.stdout
@@ -71,13 +66,10 @@ def main(path):
                 status = e.status
             results.append([status, list(log)])
         f.fmi2FreeInstance(f.component)
-        print(json.dumps(results, default=lambda x: None if isinstance(x, float) and math.isnan(x) else str(x)),
-              file=reply, flush=True)
+        print(json.dumps(results), file=reply, flush=True)
 
 
 if __name__ == "__main__":
     main(sys.argv[1])
     sys.stdout.flush()
-    import os
-
     os._exit(0)  # no interpreter teardown with pythonfmu FMUs loaded (tests/conftest.py)
