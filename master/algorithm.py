@@ -371,6 +371,10 @@ class Coupling:
         self.Y[:] = Y  # in place: the output ports write into Y
         self.Y_prev[:] = Y_prev
 
+    def restore_step_start(self):
+        """After a macro step that did not complete: Y as it was at the step's start, t_n."""
+        self.Y[:] = self.Y_old if self.gauss_seidel else self.Y_prev
+
     def input_value(self, inst: str, var_name: str, t: float) -> float:
         """The value a master-set input has at the instant t (for recording)."""
         for c in self.system.connections:

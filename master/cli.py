@@ -1,16 +1,19 @@
 """The `flapcosim` command: parses, dispatches, and turns errors into one line and an exit code.
 
-Exit codes: 0 success; 1 the simulation failed; 2 bad input.  A traceback only
+Exit codes: 0 success (an FMU may end the run early); 1 the simulation failed; 2 bad input;
+130 / 143 stopped by SIGINT / SIGTERM at the end of a macro step.  A traceback only
 with --debug.  Heavy modules are imported inside each verb.
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
-from .errors import FlapcosimError, InputError
+from . import interrupt
+from .errors import FlapcosimError, InputError, Interrupted, one_line
 
 
 class _Parser(argparse.ArgumentParser):
@@ -32,25 +35,30 @@ def cmd_run(a) -> int:
     if not a.quiet:
         _warn_ignored(sc)
     out = Path(a.out) if a.out else Path("results") / sc.name
-    res = run_scenario(sc, out, progress=not a.quiet, log=None if a.quiet else stderr_log)
+    res = run_scenario(sc, out, progress=not a.quiet, log=None if a.quiet else stderr_log, force=a.force)
     if a.plot and res.rows:  # a failed run's rows too: they show where it went wrong
         from .plot import plot_runs
 
         print(plot_runs(out, out_file=out / "plot.png"))
+    if res.status == "interrupted":
+        print(f"flapcosim: {one_line(res.message)}; results up to there in {out}", file=sys.stderr)
+        return interrupt.exit_code(signal.Signals[res.info["signal"]])
     if res.ok:
         if not a.quiet:
             rtf = res.simulated_time() / res.wall_time if res.wall_time > 0 else float("nan")
             st = res.info["step_statistics"]
             steps = (f"{res.steps_done} steps of {sc.experiment.step:g} s" if not sc.experiment.adaptive else
                      f"{res.steps_done} adaptive steps (mean {st['mean_step']:.3g} s, {st['rejected_steps']} rejected)")
-            print(f"{sc.name}: {steps} in {res.wall_time:.2f} s (real-time factor {rtf:.3g}); results in {out}")
+            ended = f" ({res.message})" if res.status == "terminated" else ""
+            print(f"{sc.name}: {steps} in {res.wall_time:.2f} s (real-time factor {rtf:.3g}){ended}; results in {out}")
         return 0
-    print(f"flapcosim: simulation failed: {res.message} (results up to t={res.failed_at:.9g} s in {out})",
+    print(f"flapcosim: simulation failed: {one_line(res.message)} (results up to t={res.failed_at:.9g} s in {out})",
           file=sys.stderr)
     return 1
 
 
 def cmd_check(a) -> int:
+    from .budget import estimate, oversized
     from .runner import check_scenario
     from .scenario import load, parse_set
 
@@ -59,6 +67,10 @@ def cmd_check(a) -> int:
     system = check_scenario(sc)
     print(f"{sc.file}: ok: {len(system.models)} instances, {len(system.connections)} connections, "
           f"{len(system.master_inputs)} master inputs, {len(system.recorded)} recorded variables")
+    print(f"  {estimate(system).describe()}")
+    why = oversized(system, None)
+    if why:
+        print(f"  run refuses it without --force: {why}")
     return 0
 
 
@@ -145,6 +157,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--plot", action="store_true", help="write DIR/plot.png of every output after the run")
     r.add_argument("--isolate", action="store_true",
                    help="run every FMU instance in a child process of its own (a crash fails the run, not the master)")
+    r.add_argument("--force", action="store_true",
+                   help="run even over 1e9 macro steps or when timeseries.csv would not fit on the disk")
     r.set_defaults(func=cmd_run)
 
     c = sub.add_parser("check", help="load FMUs, apply parameters, validate connections; no stepping")
@@ -179,8 +193,9 @@ def main(argv=None) -> int:
         if debug:
             raise
         problems = getattr(e, "problems", None) or [str(e)]
+        kind = "" if isinstance(e, Interrupted) else "error: "
         for line in problems:
-            print(f"flapcosim: error: {line}", file=sys.stderr)
+            print(f"flapcosim: {kind}{one_line(line)}", file=sys.stderr)
         return e.exit_code
     except KeyboardInterrupt:
         print("flapcosim: interrupted", file=sys.stderr)
@@ -188,7 +203,8 @@ def main(argv=None) -> int:
     except Exception as e:  # a bug of ours: still one line, the traceback on request
         if debug:
             raise
-        print(f"flapcosim: internal error: {type(e).__name__}: {e} (--debug shows the traceback)", file=sys.stderr)
+        print(f"flapcosim: internal error: {type(e).__name__}: {one_line(str(e))} (--debug shows the traceback)",
+              file=sys.stderr)
         return 1
 
 

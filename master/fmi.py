@@ -21,13 +21,15 @@ import hashlib
 import os
 import shutil
 import tempfile
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from .errors import InputError, SimulationError
+from .errors import InputError, SimulationError, Terminated
 
 STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 
@@ -77,8 +79,6 @@ def sha256_of(path: Path) -> str:
 
 def read_model(path: Path) -> ModelInfo:
     """Read and check an FMU file; InputError if it is not a usable FMI 2.0 CS FMU."""
-    import zipfile
-
     from fmpy import read_model_description
 
     path = Path(path)
@@ -137,7 +137,6 @@ def _nominal(v) -> float:
 def _sampled_inputs(path: Path) -> tuple[str, ...]:
     """Inputs with the flapcosim annotation <Tool name="flapcosim"><SampledInput/> (fmpy does not read
     annotations); a third-party FMU has none."""
-    import zipfile
     from xml.etree import ElementTree as ET
 
     from .fmubuild import ANNOTATION_TOOL, SAMPLED_TAG
@@ -163,7 +162,11 @@ def extracted(info: ModelInfo) -> Path:
     if not (target / "modelDescription.xml").is_file():
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=".x-", dir=target.parent))
-        extract(str(info.path), str(tmp))
+        try:
+            extract(str(info.path), str(tmp))
+        except (zipfile.BadZipFile, zlib.error, EOFError, NotImplementedError, ValueError) as e:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise InputError(f"{info.path}: damaged FMU archive: {e}") from None
         try:
             os.rename(tmp, target)
         except OSError:  # another process won the race: use its copy
@@ -333,13 +336,27 @@ class Slave:
         status = self._doStep(self._component, t, h, 1)
         if status > 1:
             detail = f"returned {STATUS.get(status, status)}"
-            if status == 2:  # Discard: say how far the FMU got
-                try:
-                    last = self._fmu.getRealStatus(2)  # fmi2LastSuccessfulTime
+            if status == 2:  # Discard: did the FMU end the simulation (FMI 2.0 4.2.3), and how far did it get?
+                last = self._status_query("getRealStatus", 2)  # fmi2LastSuccessfulTime
+                if self._status_query("getBooleanStatus", 3) and not self._terminates_on_discard:
+                    raise Terminated(self.name, t, last)
+                if last is not None:
                     detail += f" (last successful time {last:.9g} s)"
-                except Exception:  # getRealStatus is optional; the Discard itself is the error
-                    pass
             raise self._fail("fmi2DoStep", detail)
+
+    @property
+    def _terminates_on_discard(self) -> bool:
+        """pythonfmu (0.7) answers fmi2Terminated = true after every Discard: its slaves' do_step has only
+        True or False (cppfmu's "stop"), so a failed step cannot be told from a requested end.  Its
+        Discards stay failures; an FMU of another tool is taken at its word."""
+        return (self.info.generation_tool or "").lower().startswith("pythonfmu")
+
+    def _status_query(self, method: str, kind: int):
+        """An fmi2Get*Status value, or None: the queries are optional, and an FMU may refuse them."""
+        try:
+            return getattr(self._fmu, method)(kind)
+        except Exception:
+            return None
 
     # -- FMU state -------------------------------------------------------------
     def get_state(self):
