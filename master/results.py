@@ -149,7 +149,7 @@ class LiveFiles:
         self._write()
 
     def add(self, row) -> None:
-        self._pending.append(self._fmt % tuple(row))
+        self._pending.append(self._fmt % tuple(row.tolist()))  # Python floats format faster than numpy's
 
     def tick(self, now: float) -> None:
         """`now`: time.monotonic()."""

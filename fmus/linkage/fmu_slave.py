@@ -56,9 +56,8 @@ def step_problem(phase: str, t: float, h: float, t_stop: float, inputs: dict) ->
         return f"communication point {t!r} s is not finite"
     if t + h > t_stop + 1e-9 * max(1.0, abs(t_stop)):
         return f"the step ends at {t + h!r} s, after the stop time {t_stop!r} s"
-    bad = [n for n, v in inputs.items() if not math.isfinite(v)]
-    if bad:
-        return f"input(s) not finite: {', '.join(bad)}"
+    if not all(map(math.isfinite, inputs.values())):
+        return f"input(s) not finite: {', '.join(n for n, v in inputs.items() if not math.isfinite(v))}"
     return None
 
 
