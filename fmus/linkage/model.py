@@ -30,6 +30,17 @@ OUTPUT_NAMES = (
 )
 
 
+def _circle_meet(c1, r1, c2, r2, near) -> tuple[float, float]:
+    """The intersection of two circles nearest `near` (the journal offsets are tiny: it exists)."""
+    dx, dy = c2[0] - c1[0], c2[1] - c1[1]
+    d = math.hypot(dx, dy)
+    a = (r1 * r1 - r2 * r2 + d * d) / (2 * d)
+    h = math.sqrt(max(r1 * r1 - a * a, 0.0))
+    mx, my = c1[0] + a * dx / d, c1[1] + a * dy / d
+    pts = ((mx - h * dy / d, my + h * dx / d), (mx + h * dy / d, my - h * dx / d))
+    return min(pts, key=lambda p: math.hypot(p[0] - near[0], p[1] - near[1]))
+
+
 class LinkageModel:
     def __init__(self, params: dict | None = None):
         self.p = resolve(params)
@@ -46,6 +57,8 @@ class LinkageModel:
         for j in range(1, 5):
             if p[f"joint{j}.clearance"] < 0 or p[f"joint{j}.clearance"] >= p["contact.bearing_radius"]:
                 raise ValueError(f"joint{j}.clearance must be in [0, contact.bearing_radius)")
+            if not 0.0 <= p[f"joint{j}.initial_eccentricity"] <= 1.0:
+                raise ValueError(f"joint{j}.initial_eccentricity must be in [0, 1] (a fraction of the clearance)")
         G = np.zeros(D.G_SIZE)
         G[D.G_A], G[D.G_B], G[D.G_GAMMA], G[D.G_C] = g.a, g.b, g.gamma, g.c
         G[D.G_L], G[D.G_D0], G[D.G_ACT] = g.rod_len, g.d0, g.act_len
@@ -118,10 +131,45 @@ class LinkageModel:
         q[9 + self.k] = th
         return q
 
+    def initial_offsets(self) -> list[tuple[float, float] | None]:
+        """Per joint, the initial journal - bearing vector [m]; None where centred or ideal."""
+        out = []
+        for j in range(1, 5):
+            r = self.p[f"joint{j}.initial_eccentricity"] * self.p[f"joint{j}.clearance"]
+            beta = self.p[f"joint{j}.initial_direction"]
+            out.append((r * math.cos(beta), r * math.sin(beta)) if r > 0.0 else None)
+        return out
+
+    def _place_journals(self, q: np.ndarray, offsets) -> None:
+        """Move the bodies of the configuration q (rod at s = q[S], drive spring relaxed) so that each
+        journal sits at its offset from its bearing: J3 moves the lever, J1 turns the EMA and the lever
+        (the rod extension stays), J2 moves rod end A, J4 turns the shaft with the rod length kept."""
+        g = self.geom
+        e1, e2, e3, e4 = ((0.0, 0.0) if e is None else e for e in offsets)
+        c3 = e3  # the lever's hole, BH2 at the origin
+        ext = g.d0 + q[D.S]
+        p1 = g.p1
+        pe_ideal = (p1[0] + ext * math.cos(q[D.PSI]), p1[1] + ext * math.sin(q[D.PSI]))
+        # rod eye: at ext from BH1 and at the input arm a from the lever hole, shifted by -e1
+        pe = _circle_meet(p1, ext, (c3[0] - e1[0], c3[1] - e1[1]), g.a, pe_ideal)
+        psi = math.atan2(pe[1] - p1[1], pe[0] - p1[0])
+        phi = math.atan2(pe[1] + e1[1] - c3[1], pe[0] + e1[0] - c3[0]) + g.gamma
+        xa, ya = c3[0] + g.b * math.cos(phi) - e2[0], c3[1] + g.b * math.sin(phi) - e2[1]
+        # rod end B: at L from A and at the lever arm c from the shaft axis, shifted by -e4
+        o4 = g.o4
+        pb = _circle_meet((xa, ya), g.rod_len, (o4[0] - e4[0], o4[1] - e4[1]), g.c, (q[D.XB], q[D.YB]))
+        th = math.atan2(pb[1] + e4[1] - o4[1], pb[0] + e4[0] - o4[0])
+        q[D.PSI], q[D.X3], q[D.Y3], q[D.PHI] = psi, c3[0], c3[1], phi
+        q[D.XA], q[D.YA], q[D.XB], q[D.YB] = xa, ya, pb[0], pb[1]
+        q[9 + self.k] = th
+
     def reset(self):
         n = self.n
         y = np.zeros(2 * n + 1)
         y[:n] = self.ideal_configuration(0.0)
+        offsets = self.initial_offsets()
+        if any(offsets):  # journals off-centre: close the mechanism around them (all zero: centred, as before)
+            self._place_journals(y[:n], offsets)
         v0 = float(self.p["initial.rod_velocity"])
         if v0 != 0.0:
             eps = 1e-7
