@@ -27,7 +27,7 @@ CONNECTION_KEYS = {"from", "to", "factor", "offset", "map"}
 OUTPUT_KEYS = {"variables"}
 ALGORITHMS = ("gauss-seidel", "jacobi")
 # top-level tables other commands add to a scenario (sweep files); `load` ignores them
-EXTENSION_KEYS: set[str] = {"sweep"}
+EXTENSION_KEYS: set[str] = {"sweep", "uncertain"}
 
 
 def key_path(*parts) -> str:

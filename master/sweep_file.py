@@ -31,6 +31,7 @@ from pathlib import Path
 
 from .errors import InputError
 from .metrics import REDUCTIONS
+from .uncertain import parse as parse_uncertain
 from .scenario import EXPERIMENT_KEYS, apply_override, check, close, key_path, load_raw, split_override_key
 
 SWEEP_KEYS = {"mode", "parameters", "metrics"}
@@ -142,8 +143,13 @@ def load_sweep(path) -> Sweep:
     file = path.resolve()
     data = load_raw(path)
     spec = data.pop("sweep", None)
+    unc_table = data.pop("uncertain", None)
+    unc = None if unc_table is None else parse_uncertain(unc_table, file)
+    if spec is None and unc is not None:  # an ensemble alone: its members are the points
+        spec = {}
     if not isinstance(spec, dict):
-        raise InputError(f"{file}: sweep: missing: a sweep file needs a [sweep] table with parameters")
+        raise InputError(f"{file}: sweep: missing: a sweep file needs a [sweep] table with parameters"
+                         " (or an [uncertain] table)")
     problems = [f"{file}: {key_path('sweep', k)}: unknown key{close(k, SWEEP_KEYS)}" for k in spec
                 if k not in SWEEP_KEYS]
     if problems:
@@ -151,8 +157,8 @@ def load_sweep(path) -> Sweep:
     mode = spec.get("mode", "grid")
     if mode not in MODES:
         raise InputError(f"{file}: sweep.mode: unknown mode {mode!r}: use \"grid\" or \"zip\"{close(str(mode), MODES)}")
-    params = spec.get("parameters")
-    if not isinstance(params, dict) or not params:
+    params = spec.get("parameters", {} if unc is not None else None)
+    if not isinstance(params, dict) or (not params and unc is None):
         raise InputError(f"{file}: sweep.parameters: expected a table of KEY = [values, ...]")
     params = _flatten(params)
     metric_table = spec.get("metrics", {})
@@ -184,9 +190,14 @@ def load_sweep(path) -> Sweep:
     if problems:
         raise InputError(*problems)
 
-    combos = _expand(mode, params, f"{file}: sweep.parameters")
-    width = max(3, len(str(len(combos) - 1)))
-    ids = [f"p{i:0{width}d}" for i in range(len(combos))]
+    if unc is not None:
+        problems.extend(f"{file}: {key_path('uncertain', k)}: also a swept parameter" for k in unc.keys if k in params)
+    if problems:
+        raise InputError(*problems)
+    combos = _expand(mode, params, f"{file}: sweep.parameters") if params else [{}]
+    n_points = len(combos) * (unc.samples if unc is not None else 1)
+    width = max(3, len(str(n_points - 1)))
+    ids = [f"p{i:0{width}d}" for i in range(n_points)]
     # the FMUs' model descriptions (XML only: no FMU is loaded here), for the scenario with the
     # first point's values except the swept FMU parameters, which are checked below naming their sweep key
     first = copy.deepcopy(data)
@@ -196,15 +207,23 @@ def load_sweep(path) -> Sweep:
     system = describe(_checked(first, file, ids[0], combos[0]))
     sha = {inst: m.sha256 for inst, m in system.models.items()}
     recorded = {f"{inst}.{v.name}" for inst, v in system.recorded}
+    if unc is not None:
+        problems.extend(uncertain_problems(unc, file, data, system))
+        if problems:
+            raise InputError(*problems)
 
     points, name = [], None
-    for pid, combo in zip(ids, combos):
-        pdata = copy.deepcopy(data)
-        for key, value in combo.items():
-            apply_override(pdata, key, value)
-        sc = _checked(pdata, file, pid, combo)
-        name = name or sc.name
-        points.append(Point(pid, combo, pdata, point_hash(sc.resolved, sha)))
+    pids = iter(ids)
+    for combo in combos:
+        members = [combo] if unc is None else _members(unc, combo, data, system, file)
+        for values in members:
+            pid = next(pids)
+            pdata = copy.deepcopy(data)
+            for key, value in values.items():
+                apply_override(pdata, key, value)
+            sc = _checked(pdata, file, pid, values)
+            name = name or sc.name
+            points.append(Point(pid, values, pdata, point_hash(sc.resolved, sha)))
 
     # the swept FMU parameters: every value must suit its variable
     for key in params:
@@ -231,7 +250,34 @@ def load_sweep(path) -> Sweep:
     if problems:
         raise InputError(*problems)
     fmu_files = {inst: (m.path, m.sha256) for inst, m in system.models.items()}
-    return Sweep(file, name, mode, list(params), metrics, points, fmu_files)
+    keys = list(params) + ([] if unc is None else unc.keys)
+    return Sweep(file, name, mode, keys, metrics, points, fmu_files)
+
+
+def uncertain_problems(unc, file: Path, data: dict, system) -> list[str]:
+    """The uncertain keys must name settable Real parameters of instances the scenario has."""
+    from .uncertain import check_against
+
+    problems = []
+    for key in unc.keys:
+        try:
+            apply_override(copy.deepcopy(data), key, 0.0)
+        except InputError as e:
+            problems.append(f"{file}: {key_path('uncertain', key)}: {e}")
+    return problems or check_against(unc, file, system)
+
+
+def _members(unc, combo: dict, data: dict, system, file: Path) -> list[dict]:
+    """The grid point's parameters plus each member's sampled values (around the point's own values)."""
+    from .uncertain import start_values
+
+    base = copy.deepcopy(data)
+    for key, value in combo.items():
+        apply_override(base, key, value)
+    try:
+        return [{**combo, **unc.values(row, base, start_values(system))} for row in unc.unit()]
+    except InputError as e:
+        raise InputError(*(f"{file}: {p}" for p in e.problems)) from None
 
 
 def _checked(data: dict, file: Path, pid: str, combo: dict):
