@@ -62,7 +62,19 @@ def _detail_window(t, y, t_ref, y_ref, start):
     return tc - 0.04, tc + 0.04
 
 
-def make_figures(S: dict, out: Path) -> list[Path]:
+def _band_values(bands, cases, sig, lo, hi) -> list:
+    """The bands' values within [lo, hi], so that the axis limits take them in."""
+    out = []
+    for c in cases:
+        if bands and (c, sig) in bands:
+            t, p05, p95 = bands[(c, sig)]
+            m = (t >= lo) & (t <= hi)
+            out += [p05[m], p95[m]]
+    return out
+
+
+def make_figures(S: dict, out: Path, bands: dict | None = None) -> list[Path]:
+    """The figures; `bands` ((case, signal) -> (t, p05, p95), an ensemble's) are drawn behind the curves."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -94,14 +106,20 @@ def make_figures(S: dict, out: Path) -> list[Path]:
                     ax.plot(t_ref, y_ref, "k--", lw=0.9, label="ideal" if ideal else "command")
                 for c in cases:
                     t, y = get(S[c])
-                    ax.plot(t, y, lw=0.7, label=c)
+                    line, = ax.plot(t, y, lw=0.7, label=c)
+                    if bands and (c, sig) in bands:
+                        tb, lo_b, hi_b = bands[(c, sig)]
+                        ax.fill_between(tb, lo_b, hi_b, color=line.get_color(), alpha=0.25, lw=0,
+                                        zorder=line.get_zorder() - 1, label=f"{c}: 5–95 % of members")
                 if not detail:  # the start-up (a loaded EMA settling) would dwarf the window's detail
-                    ys = np.concatenate([get(S[c])[1][get(S[c])[0] >= first.start()] for c in cases])
+                    ys = np.concatenate([get(S[c])[1][get(S[c])[0] >= first.start()] for c in cases]
+                                        + _band_values(bands, cases, sig, first.start(), np.inf))
                     pad = 0.15 * (ys.max() - ys.min() + 1e-12)
                     ax.set_ylim(ys.min() - pad, ys.max() + pad)
                 if detail:
                     ax.set_xlim(lo, hi)
-                    ys = np.concatenate([get(S[c])[1][(get(S[c])[0] >= lo) & (get(S[c])[0] <= hi)] for c in cases])
+                    ys = np.concatenate([get(S[c])[1][(get(S[c])[0] >= lo) & (get(S[c])[0] <= hi)] for c in cases]
+                                        + _band_values(bands, cases, sig, lo, hi))
                     if ys.size:
                         pad = 0.1 * (ys.max() - ys.min() + 1e-12)
                         ax.set_ylim(ys.min() - pad, ys.max() + pad)

@@ -32,6 +32,14 @@ def add_arguments(p) -> None:
     p.add_argument("--no-figures", action="store_true", help="paper: skip the figures")
     p.add_argument("--no-cosim-error", action="store_true",
                    help="paper: skip the co-simulation error study (it runs with every full report, into DIR/cosim-error)")
+    p.add_argument("--ensemble", type=int, metavar="N",
+                   help="paper: also run every case N times over the uncertain inputs (docs/ensemble.md)")
+    p.add_argument("--seed", type=int, help="paper --ensemble: the sampling seed (default: the uncertain file's)")
+    p.add_argument("--uncertain", metavar="FILE",
+                   help="paper --ensemble: the uncertain inputs (default scenarios/paper/uncertain.toml)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="paper --ensemble: run the members on this Dask cluster")
+    p.add_argument("--resume", action="store_true",
+                   help="paper --ensemble: reuse members already run with the same resolved scenario")
 
 
 def run(a) -> int:
@@ -129,6 +137,7 @@ def _paper(a) -> int:
 
     if a.case and a.cases:
         raise InputError("flapcosim report: give --case or --cases, not both")
+    _check_ensemble_arguments(a)
     t0 = time.perf_counter()
     if a.case:
         return _one_case(a)
@@ -138,13 +147,18 @@ def _paper(a) -> int:
     names = sorted(_needed(cases), key=_cost, reverse=True)  # the slowest first: the pool ends sooner
     print(f"flapcosim report paper: {len(names)} cases on {a.workers or 'all'} workers", file=sys.stderr)
     S = run_cases(names, out, a.workers, a.stop_time)
+    ens = None
+    if getattr(a, "ensemble", None) is not None:
+        from .ensemble import run_ensemble
+
+        ens = run_ensemble(names, out, a.ensemble, a.seed, a.uncertain, a.workers, a.scheduler, a.resume, a.stop_time)
     cosim = None
     if not (a.cases or a.stop_time is not None or a.no_cosim_error):  # a full report says what coupling costs
         from .cosim_error import run_study
 
         cosim = run_study(out / COSIM_FOLDER, a.workers)
     run_wall = time.perf_counter() - t0
-    summary = write_report(S, out, run_wall, figures=not a.no_figures, cosim=cosim)
+    summary = write_report(S, out, run_wall, figures=not a.no_figures, cosim=cosim, ensemble=ens)
     print(f"report in {out}: {len(S)} cases, {time.perf_counter() - t0:.1f} s wall; {summary}")
     return 0
 
@@ -152,19 +166,35 @@ def _paper(a) -> int:
 COSIM_FOLDER = "cosim-error"
 
 
-def write_report(S: dict, out: Path, run_wall: float, figures: bool = True, cosim: list | None = None) -> str:
-    """Write DIR/report.md, the JSON files and the figures; return the one-line summary."""
+def _check_ensemble_arguments(a) -> None:
+    given = [f"--{k}" for k in ("seed", "uncertain", "scheduler", "resume") if getattr(a, k, None)]
+    if getattr(a, "ensemble", None) is None:
+        if given:
+            raise InputError(f"flapcosim report: {', '.join(given)} applies to --ensemble N only")
+        return
+    if a.case:
+        raise InputError("flapcosim report: --ensemble runs whole reports: use --cases instead of --case")
+    if a.ensemble < 1:
+        raise InputError(f"flapcosim report: --ensemble must be >= 1, got {a.ensemble}")
+
+
+def write_report(S: dict, out: Path, run_wall: float, figures: bool = True, cosim: list | None = None,
+                 ensemble=None) -> str:
+    """Write DIR/report.md, the JSON files and the figures; return the one-line summary.
+    With an `ensemble` (flapcosim.ensemble) the records, tables, figures and summary gain its statistics."""
     from . import paper_claims
     from .paper_data import meets_target, target
 
     cells = cell_records(S)
     claims = paper_claims.evaluate(S)
+    if ensemble is not None:
+        _add_ensemble(ensemble, cells, claims)
     (out / "paper_tables.json").write_text(json.dumps([r for _, r in cells], indent=1) + "\n")
     (out / "paper_claims.json").write_text(json.dumps(claims, indent=1) + "\n")
     if figures:
         from .figures import make_figures
 
-        make_figures(S, out / "figures")
+        make_figures(S, out / "figures", bands=None if ensemble is None else ensemble.bands)
     lines = ["# [A24] results reproduced by flapcosim", "",
              f"{len(S)} cases{'' if cosim is None else ' and the co-simulation error study'}, run in "
              f"{run_wall:.1f} s wall.  Definitions: `flapcosim.paper_cases` and "
@@ -173,20 +203,36 @@ def write_report(S: dict, out: Path, run_wall: float, figures: bool = True, cosi
     met = sum(meets_target(c, r["ours"]) for c, r in cells)
     held = sum(c["holds"] for c in claims)
     summary = f"{met} of {len(cells)} cells within their target; {held} of {len(claims)} claims hold"
+    if ensemble is not None:
+        from .ensemble import summary as ensemble_summary
+
+        summary += "; " + ensemble_summary(ensemble, [r for _, r in cells], claims)
+    ens_head = "" if ensemble is None else " ensemble mean ± std | 5–95 % band | paper in band |"
     lines += [f"**{summary}.**", ""]
     table = None
     for c, r in cells:
         if r["table"] != table:
             table = r["table"]
-            lines += ["", f"## {table}", "", "| quantity | condition | paper (sim) | ours | rel. diff | exp | target | met |",
-                      "|---|---|---|---|---|---|---|---|"]
+            lines += ["", f"## {table}", "", "| quantity | condition | paper (sim) | ours | rel. diff | exp | target | met |"
+                      + ens_head, "|---|---|---|---|---|---|---|---|" + "---|" * (3 if ensemble is not None else 0)]
         kind, tol = target(c)
         tgt = {"rel": f"±{100 * tol:g} %", "factor": f"×/÷ {tol:g}", "pp": f"±{tol:.3g} pp"}[kind]
         exp = "" if c.exp is None else f"{c.exp:g}"
         lines.append(f"| {r['quantity']} | {r['condition']} | {r['paper']:g} | {r['ours']:.5g} | "
-                     f"{100 * r['rel_diff']:+.2f} % | {exp} | {tgt} | {'yes' if meets_target(c, r['ours']) else 'no'} |")
-    lines += ["", "## Qualitative claims", "", "| claim | holds | evidence (ours) |", "|---|---|---|"]
-    lines += [f"| {c['claim']} | {'holds' if c['holds'] else 'FAILS'} | {c['evidence']} |" for c in claims]
+                     f"{100 * r['rel_diff']:+.2f} % | {exp} | {tgt} | {'yes' if meets_target(c, r['ours']) else 'no'} |"
+                     + _ensemble_cells(r))
+    if ensemble is None:
+        lines += ["", "## Qualitative claims", "", "| claim | holds | evidence (ours) |", "|---|---|---|"]
+        lines += [f"| {c['claim']} | {'holds' if c['holds'] else 'FAILS'} | {c['evidence']} |" for c in claims]
+    else:
+        lines += ["", "## Qualitative claims", "", "| claim | nominal | ensemble verdict (share of members) | "
+                  "evidence (nominal; ensemble) |", "|---|---|---|---|"]
+        lines += [f"| {c['claim']} | {'holds' if c['holds'] else 'FAILS'} | "
+                  f"{c.get('verdict', '-')} ({c.get('holds_fraction', float('nan')):.2f} of {c['n']}) | "
+                  f"{c['evidence']} |" for c in claims]
+        from .ensemble import convergence_lines
+
+        lines += convergence_lines(ensemble, claims)
     lines += ["", "## What the acceleration sampling does",
               "", "Peak |alpha| (deg/s2) over the window: the metric (mean over 1 ms), the instantaneous output "
               "(every output step), and means over 2 ms and 5 ms for comparison (docs/paper-results.md):", "",
@@ -208,6 +254,29 @@ def write_report(S: dict, out: Path, run_wall: float, figures: bool = True, cosi
                                             for p in sorted((out / "figures").glob("*.png"))]
     (out / "report.md").write_text("\n".join(lines) + "\n")
     return summary
+
+
+def _add_ensemble(ens, cells: list, claims: list) -> None:
+    """The ensemble's statistics into the cell records and claim records (in place)."""
+    from .ensemble import cell_stats, claim_stats
+
+    for c, r in cells:
+        r.update(cell_stats(ens, c, c.paper))
+    for c in claims:
+        st = claim_stats(ens, c["claim"])
+        c.update(st)
+        if st["n"]:
+            c["evidence"] += (f"; ensemble: holds in {round(st['holds_fraction'] * st['n'])} of {st['n']} members"
+                              f" ({st['verdict']})")
+
+
+def _ensemble_cells(r: dict) -> str:
+    if "n" not in r:
+        return ""
+    if not r["n"]:
+        return " | | |"
+    return (f" {r['ours_mean']:.5g} ± {r['ours_std']:.2g} | {r['ours_p05']:.5g} – {r['ours_p95']:.5g} | "
+            f"{'yes' if r['paper_in_band'] else 'no'} |")
 
 
 def _one_case(a) -> int:

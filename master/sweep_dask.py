@@ -78,7 +78,8 @@ def run_point_remote(job: dict, fmus: list) -> tuple[dict, dict]:
 
     job = copy.deepcopy(job)
     for inst, sha256, filename, blob in fmus:
-        job["data"]["fmus"][inst]["fmu"] = str(_materialise(sha256, filename, blob))
+        if inst in job["data"]["fmus"]:  # a report's ensemble sends one set of FMUs for cases with fewer
+            job["data"]["fmus"][inst]["fmu"] = str(_materialise(sha256, filename, blob))
     with tempfile.TemporaryDirectory(prefix="flapcosim-point-") as tmp:
         job["out"] = str(Path(tmp) / "point")
         proc = _point_process(frozenset(sha256 for _, sha256, _, _ in fmus))
