@@ -32,8 +32,8 @@ def add_arguments(p) -> None:
     p.add_argument("--no-figures", action="store_true", help="paper: skip the figures")
     p.add_argument("--no-cosim-error", action="store_true",
                    help="paper: skip the co-simulation error study (it runs with every full report, into DIR/cosim-error)")
-    p.add_argument("--ensemble", type=int, metavar="N",
-                   help="paper: also run every case N times over the uncertain inputs (docs/ensemble.md)")
+    p.add_argument("--ensemble", type=int, nargs="?", const=16, metavar="N",
+                   help="paper: also run every case N times (default 16) over the uncertain inputs (docs/ensemble.md)")
     p.add_argument("--seed", type=int, help="paper --ensemble: the sampling seed (default: the uncertain file's)")
     p.add_argument("--uncertain", metavar="FILE",
                    help="paper --ensemble: the uncertain inputs (default scenarios/paper/uncertain.toml)")
@@ -167,7 +167,7 @@ COSIM_FOLDER = "cosim-error"
 
 
 def _check_ensemble_arguments(a) -> None:
-    given = [f"--{k}" for k in ("seed", "uncertain", "scheduler", "resume") if getattr(a, k, None)]
+    given = [f"--{k}" for k in ("seed", "uncertain", "scheduler", "resume") if getattr(a, k, None) not in (None, False)]
     if getattr(a, "ensemble", None) is None:
         if given:
             raise InputError(f"flapcosim report: {', '.join(given)} applies to --ensemble N only")
