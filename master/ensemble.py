@@ -99,7 +99,7 @@ def member_jobs(names: list[str], unc, file: Path, n: int, out: Path, stop_time=
 def run_members(jobs: list[dict], fmu_files: dict, workers=None, scheduler=None, resume=False) -> dict:
     """Run the jobs (sweep points); return id -> summary row."""
     from .progress import Progress
-    from .sweep import _local, reused_row
+    from .sweep import reused_row
 
     rows = {}
     if resume:
@@ -127,6 +127,14 @@ def run_members(jobs: list[dict], fmu_files: dict, workers=None, scheduler=None,
     finally:
         bar.close()
     return rows
+
+
+def _local(jobs: list[dict], workers):
+    from .pool import JobFailed, run_jobs
+    from .sweep import make_row, run_point
+
+    for i, result in run_jobs(run_point, jobs, workers):
+        yield i, make_row(jobs[i], {}, "failed", str(result), None) if isinstance(result, JobFailed) else result
 
 
 def read_series(job: dict):
