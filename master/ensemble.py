@@ -11,6 +11,7 @@ resolved scenario.  The nominal runs (`ours`) are the report's own, unchanged.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 import sys
@@ -60,7 +61,7 @@ def load_uncertain(path: Path, seed: int | None):
     if unknown:
         raise InputError(*(f"{path}: {k}: unknown key (the file holds an [uncertain] table only)" for k in unknown))
     unc = parse(data.get("uncertain"), path)
-    return unc if seed is None else type(unc)(unc.dists, unc.samples, seed, unc.method)
+    return unc if seed is None else dataclasses.replace(unc, seed=seed)
 
 
 def member_jobs(names: list[str], unc, file: Path, n: int, out: Path, stop_time=None) -> tuple[list[dict], dict]:

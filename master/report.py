@@ -176,6 +176,8 @@ def _check_ensemble_arguments(a) -> None:
         raise InputError("flapcosim report: --ensemble runs whole reports: use --cases instead of --case")
     if a.ensemble < 1:
         raise InputError(f"flapcosim report: --ensemble must be >= 1, got {a.ensemble}")
+    if a.seed is not None and a.seed < 0:
+        raise InputError(f"flapcosim report: --seed must be >= 0, got {a.seed}")
 
 
 def write_report(S: dict, out: Path, run_wall: float, figures: bool = True, cosim: list | None = None,
