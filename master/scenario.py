@@ -33,7 +33,7 @@ STEP_CONTROLS = ("fixed", "adaptive")
 # positive numbers of the step control (min_step, max_step: default step / 1000 and 100 step)
 STEP_CONTROL_NUMBERS = ("tolerance", "absolute_tolerance", "min_step", "max_step", "coupling_tolerance")
 # top-level tables other commands add to a scenario (sweep files); `load` ignores them
-EXTENSION_KEYS: set[str] = {"sweep"}
+EXTENSION_KEYS: set[str] = {"sweep", "uncertain"}
 
 
 def key_path(*parts) -> str:
