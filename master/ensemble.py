@@ -124,7 +124,7 @@ def run_members(jobs: list[dict], fmu_files: dict, workers=None, scheduler=None,
     try:
         for done, (i, row) in enumerate(results, 1):
             rows[todo[i]["id"]] = row
-            bar.update(done, f"{done}/{len(todo)} members")
+            bar.update(done, detail=f"{done}/{len(todo)} members")
     finally:
         bar.close()
     return rows

@@ -189,7 +189,7 @@ COSIM_FOLDER = "cosim-error"
 
 
 def _check_ensemble_arguments(a) -> None:
-    given = [f"--{k}" for k in ("seed", "uncertain", "scheduler", "resume") if getattr(a, k, None) not in (None, False)]
+    given = [f"--{k}" for k in ("seed", "uncertain", "scheduler") if getattr(a, k, None) not in (None, False)]
     if getattr(a, "ensemble", None) is None:
         if given:
             raise InputError(f"flapcosim report: {', '.join(given)} applies to --ensemble N only")
