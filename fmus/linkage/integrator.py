@@ -25,9 +25,8 @@ method ROS34PW2 (Rang & Angermann 2005; order 3, embedded 2) with a finite-diffe
    twice that fraction again.
 ROS34PW2 is a W-method (its order holds with an inexact Jacobian): one Jacobian serves JAC_REUSE
 accepted steps, or until a step is rejected.  The same onset location and latches serve both
-methods.  A run that never turns stiff is
-integrated exactly as by DP5 alone.  The method and the stiffness counters are discrete
-states (`mode`), saved with the rest.
+methods.  A run that never turns stiff is integrated exactly as by DP5 alone.  The method, the
+stiffness counters and the Jacobian are discrete states (`mode`, `Jm`), saved with the rest.
 """
 
 from __future__ import annotations
@@ -74,8 +73,9 @@ MODE_SIZE = 4
 JAC_REUSE = 8
 STIFF_STEPS = 15  # Hairer's DOPRI5: 15 stiff steps in a row make a problem stiff ...
 NONSTIFF_STEPS = 6  # ... and 6 non-stiff ones clear the count
-# A Rosenbrock step costs a Jacobian (N evaluations) per communication step and 4 evaluations, a
-# DP5 step 6: DP5 held by stability to steps below this fraction of max_step is the dearer one
+# A Rosenbrock step costs 4 evaluations and a share of a Jacobian (N evaluations every JAC_REUSE
+# steps), a DP5 step 6: DP5 held by stability to steps below this fraction of max_step is the
+# dearer one
 STIFF_FRACTION = 0.2
 
 
