@@ -273,7 +273,9 @@ class Coupling:
             self._fill_current(link, t)
             link.port.write()
             self.out_ports[s].read()
-        if not np.isfinite(self.Y).all():
+        # Y.Y is not finite when a value is not (or, harmlessly, when one exceeds 1e154): one
+        # cheap reduction per exchange, the exact search only when it trips
+        if not math.isfinite(self.Y @ self.Y) and not np.isfinite(self.Y).all():
             bad = self.y_names[int(np.flatnonzero(~np.isfinite(self.Y))[0])]
             raise SimulationError(f"variable '{bad}' is not finite at t={t:.9g} s", t)
 
