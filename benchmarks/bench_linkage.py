@@ -6,17 +6,24 @@ Run: python benchmarks/bench_linkage.py
 """
 
 import math
+import sys
 import time
+from pathlib import Path
 
 from flapcosim.linkage.model import LinkageModel
 
 V = 2 * math.pi * 2 * 0.01
 W = 2 * math.pi * 2
+# the linkage alone without gravity (its joints rattle freely): the benchmark's case since it was written
 CASE = {**{f"joint{j}.clearance": 1e-4 for j in range(1, 5)}, "aux_rod.flexible": True,
-        "initial.rod_velocity": V}
+        "initial.rod_velocity": V, "gravity.acceleration": 0.0}
 
 
 def main():
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from reference_loop import print_reference_loop
+
+    print_reference_loop()
     t0 = time.perf_counter()
     m = LinkageModel(CASE)
     m.step(1e-6, V, 0.0)
@@ -29,9 +36,9 @@ def main():
             t = i * h
             assert m.step(h, V * math.cos(W * t), 0.0, t_start=t)
         wall = time.perf_counter() - t0
-        steps, rejects, onsets, evals, retries = m.stats
-        print(f"comm step {h:g} s: 2 s simulated in {wall:.3f} s wall "
-              f"({steps} internal steps, {rejects} rejected, {onsets} contact onsets, {evals} RHS evaluations)")
+        steps, rejects, onsets, evals, _, stiff, _ = m.stats
+        print(f"comm step {h:g} s: 2 s simulated in {wall:.3f} s wall ({steps} internal steps, {stiff} of them "
+              f"by the stiff method, {rejects} rejected, {onsets} contact onsets, {evals} RHS evaluations)")
 
 
 if __name__ == "__main__":
