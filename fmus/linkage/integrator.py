@@ -252,6 +252,19 @@ def _spectral_radius(Jm):
 
 
 @njit(cache=True)
+def _ros_stage(yt, gk, h, Jm, W, piv, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp, rhs, k):
+    """One Rosenbrock stage: k solves (I - h g J) k = h (f(yt) + J gk), W holding the LU of I - h g J."""
+    N = yt.shape[0]
+    f = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp)
+    for i in range(N):
+        s = 0.0
+        for j in range(N):
+            s += Jm[i, j] * gk[j]
+        rhs[i] = h * (f[i] + s)
+    _lu_solve(W, piv, rhs, k)
+
+
+@njit(cache=True)
 def _ros_step(y, h, f0, Jm, W, piv, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp, ynew, err_vec):
     """One ROS34PW2 step from y (f0 = f(y), Jm = its Jacobian) into ynew; err_vec = the error estimate.
 
@@ -277,39 +290,19 @@ def _ros_step(y, h, f0, Jm, W, piv, u_nut, u_load, G, cb, om, sl, flags, vd0, au
     for i in range(N):
         rhs[i] = h * f0[i]
     _lu_solve(W, piv, rhs, k1)
-    # stage 2
+    # stages 2-4: the argument yt and the Jacobian's correction gk from the stages before
     for i in range(N):
         yt[i] = y[i] + RA21 * k1[i]
         gk[i] = RG21 * k1[i]
-    f = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp)
-    for i in range(N):
-        s = 0.0
-        for j in range(N):
-            s += Jm[i, j] * gk[j]
-        rhs[i] = h * (f[i] + s)
-    _lu_solve(W, piv, rhs, k2)
-    # stage 3
+    _ros_stage(yt, gk, h, Jm, W, piv, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp, rhs, k2)
     for i in range(N):
         yt[i] = y[i] + RA31 * k1[i] + RA32 * k2[i]
         gk[i] = RG31 * k1[i] + RG32 * k2[i]
-    f = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp)
-    for i in range(N):
-        s = 0.0
-        for j in range(N):
-            s += Jm[i, j] * gk[j]
-        rhs[i] = h * (f[i] + s)
-    _lu_solve(W, piv, rhs, k3)
-    # stage 4
+    _ros_stage(yt, gk, h, Jm, W, piv, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp, rhs, k3)
     for i in range(N):
         yt[i] = y[i] + RA43 * k3[i]
         gk[i] = RG41 * k1[i] + RG42 * k2[i] + RG43 * k3[i]
-    f = evaluate(yt, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp)
-    for i in range(N):
-        s = 0.0
-        for j in range(N):
-            s += Jm[i, j] * gk[j]
-        rhs[i] = h * (f[i] + s)
-    _lu_solve(W, piv, rhs, k4)
+    _ros_stage(yt, gk, h, Jm, W, piv, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp, rhs, k4)
     for i in range(N):
         ynew[i] = y[i] + RB1 * k1[i] + RB2 * k2[i] + RB3 * k3[i] + RB4 * k4[i]
         err_vec[i] = RE1 * k1[i] + RE2 * k2[i] + RE3 * k3[i] + RE4 * k4[i]
