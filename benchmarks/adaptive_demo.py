@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from flapcosim.demo.oscillator import monolithic
-from flapcosim.runner import run_scenario
-from flapcosim.scenario import load
+from flapcosim.cosim.runner import run_scenario
+from flapcosim.cosim.scenario import load
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "demo" / "two_mass.toml"
 K = 4 * math.pi**2

@@ -36,8 +36,8 @@ def main():
         best = min(_timed(lambda: simulate(command=cmd, stop=2.0, step=step)) for _ in range(3))
         print(f"physics model, 2 s at 2 Hz, communication step {step:g} s: {best:.3f} s wall")
 
-    from flapcosim import project_fmus
-    from flapcosim.runner import run_file
+    from flapcosim.fmutools import project_fmus
+    from flapcosim.cosim.runner import run_file
 
     project_fmus.ensure("EMA")
     scenario = Path(__file__).resolve().parents[1] / "scenarios" / "ema" / "sine_2hz.toml"

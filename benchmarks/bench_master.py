@@ -22,9 +22,9 @@ from pathlib import Path
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from flapcosim import project_fmus
-from flapcosim.runner import run_scenario
-from flapcosim.scenario import load
+from flapcosim.fmutools import project_fmus
+from flapcosim.cosim.runner import run_scenario
+from flapcosim.cosim.scenario import load
 
 HERE = Path(__file__).resolve().parent
 

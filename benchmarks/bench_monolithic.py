@@ -3,7 +3,7 @@
     python benchmarks/bench_monolithic.py [--cases a,b] [--repeat N]
 
 The co-simulation is `flapcosim run` of the paper case (run.json's wall time); the monolithic
-reference is flapcosim.monolithic.simulate at its own tolerance (rtol 1e-8, what the co-simulation
+reference is flapcosim.paper.monolithic.simulate at its own tolerance (rtol 1e-8, what the co-simulation
 error study uses).  Both run once first to load their compiled kernels; then best of --repeat.
 """
 
@@ -26,9 +26,9 @@ def main():
     from reference_loop import print_reference_loop
 
     print_reference_loop()
-    from flapcosim.monolithic import simulate
-    from flapcosim.paper_cases import case_path
-    from flapcosim.runner import run_file
+    from flapcosim.paper.monolithic import simulate
+    from flapcosim.paper.cases import case_path
+    from flapcosim.cosim.runner import run_file
 
     for case in a.cases.split(","):
         path = case_path(case.strip())

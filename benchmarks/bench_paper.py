@@ -37,9 +37,9 @@ DEFAULT_CASES = "s54_ema_ideal,s54_ema_j1,s54_ema_j1234,table4_2hz,table5_1hz,s5
 def child(case_file: str, stop_time: float | None) -> dict:
     """Run one case in this process with timers around every FMU call; returns the figures."""
     t_import = time.perf_counter()
-    from flapcosim import fmi
-    from flapcosim.runner import run_scenario
-    from flapcosim.scenario import load
+    from flapcosim.cosim import fmi
+    from flapcosim.cosim.runner import run_scenario
+    from flapcosim.cosim.scenario import load
 
     inside: dict[str, float] = {}  # instance -> time inside its calls while stepping
     loading: dict[str, float] = {}  # instance -> time to instantiate and initialise it
@@ -159,7 +159,7 @@ def main():
     from reference_loop import print_reference_loop
 
     print_reference_loop()
-    from flapcosim.paper_cases import case_path, list_cases
+    from flapcosim.paper.cases import case_path, list_cases
 
     names = list_cases() if a.cases == "all" else [c.strip() for c in a.cases.split(",") if c.strip()]
     sides = [("new", sys.executable, ROOT)]

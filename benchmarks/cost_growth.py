@@ -18,8 +18,8 @@ HERE = Path(__file__).resolve().parent
 
 
 def per_second(case: str, stop: float, step: float | None = None) -> tuple[float, str]:
-    from flapcosim.paper_cases import case_path
-    from flapcosim.runner import run_file
+    from flapcosim.paper.cases import case_path
+    from flapcosim.cosim.runner import run_file
 
     r = run_file(case_path(case), stop_time=stop, step=step)
     sim = r.simulated_time()

@@ -1,4 +1,4 @@
-"""Tables 6-8 "without the EMA" figures of [A24] from result folders (metrics: flapcosim.metrics).
+"""Tables 6-8 "without the EMA" figures of [A24] from result folders (metrics: flapcosim.sweeps.metrics).
 
   fluctuation peak     max |y(t)| over the run (deg/s or deg/s^2)
   relative error       (peak - peak_ideal) / peak_ideal
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flapcosim.metrics import peak, rel_error, rms_index
+from flapcosim.sweeps.metrics import peak, rel_error, rms_index
 
 
 def read_run(path: Path, instance: str = "linkage"):

@@ -2,7 +2,7 @@
 
 For each case (2 Hz command; short runs: the paper system costs about 0.4 ms per macro step): the
 shaft-angle waveform error max|θ − θ_ref| / peak, the θ peak and the α peak (1 ms mean) deviations,
-over the whole run, against flapcosim.monolithic at rtol 1e-8; then wall time, accepted macro steps
+over the whole run, against flapcosim.paper.monolithic at rtol 1e-8; then wall time, accepted macro steps
 and passes (FMU steps per slave, rejected and repeated passes included).
 
     python benchmarks/work_precision.py [--stop 0.5] [--cases s54_ema_ideal,s54_ema_j1,s54_ema_j1234]
@@ -14,10 +14,10 @@ import time
 
 import numpy as np
 
-from flapcosim.metrics import interval_rate
-from flapcosim.monolithic import simulate
-from flapcosim.paper_cases import case_path
-from flapcosim.runner import run_file
+from flapcosim.sweeps.metrics import interval_rate
+from flapcosim.paper.monolithic import simulate
+from flapcosim.paper.cases import case_path
+from flapcosim.cosim.runner import run_file
 
 GRID = 1e-4  # the reference's record grid
 RUNS = (

@@ -12,8 +12,8 @@ import signal
 import sys
 from pathlib import Path
 
-from . import interrupt
-from .errors import FlapcosimError, InputError, Interrupted, one_line
+from .cosim import interrupt
+from .cosim.errors import FlapcosimError, InputError, Interrupted, one_line
 
 
 class _Parser(argparse.ArgumentParser):
@@ -28,8 +28,8 @@ def _warn_ignored(sc) -> None:
 
 
 def cmd_run(a) -> int:
-    from .runner import run_scenario, stderr_log
-    from .scenario import load, parse_set
+    from .cosim.runner import run_scenario, stderr_log
+    from .cosim.scenario import load, parse_set
 
     sc = load(a.scenario, parse_set(a.set), a.stop_time, a.step, isolate=a.isolate)
     if not a.quiet:
@@ -37,7 +37,7 @@ def cmd_run(a) -> int:
     out = Path(a.out) if a.out else Path("results") / sc.name
     res = run_scenario(sc, out, progress=not a.quiet, log=None if a.quiet else stderr_log, force=a.force)
     if a.plot and res.rows:  # a failed run's rows too: they show where it went wrong
-        from .plot import plot_runs
+        from .cosim.plot import plot_runs
 
         print(plot_runs(out, out_file=out / "plot.png"))
     if res.status == "interrupted":
@@ -58,9 +58,9 @@ def cmd_run(a) -> int:
 
 
 def cmd_check(a) -> int:
-    from .budget import estimate, oversized
-    from .runner import check_scenario
-    from .scenario import load, parse_set
+    from .cosim.budget import estimate, oversized
+    from .cosim.runner import check_scenario
+    from .cosim.scenario import load, parse_set
 
     sc = load(a.scenario, parse_set(a.set), step=a.step)
     _warn_ignored(sc)
@@ -75,7 +75,7 @@ def cmd_check(a) -> int:
 
 
 def cmd_info(a) -> int:
-    from .fmi import read_model
+    from .cosim.fmi import read_model
 
     m = read_model(Path(a.fmu))
     print(f"{m.path}\n  model {m.model_name} (identifier {m.identifier}), FMI {m.fmi_version}, "
@@ -94,7 +94,7 @@ def cmd_info(a) -> int:
 
 
 def cmd_build(a) -> int:
-    from . import project_fmus
+    from .fmutools import project_fmus
 
     names = project_fmus.PRODUCT_FMUS if a.which == "all" else None
     if names is None:
@@ -119,13 +119,13 @@ def cmd_build(a) -> int:
 # Verbs that live in their own modules: each has add_arguments(parser) and
 # run(args) -> exit code, and keeps its top-level imports light (numpy at most).
 MODULE_VERBS = {
-    "sweep": ("flapcosim.sweep", "run a parameter sweep on local processes or a Dask cluster"),
-    "compare": ("flapcosim.compare", "compare a sweep's or a report's metrics with a stored reference"),
-    "report": ("flapcosim.report", "reproduce the paper's results and write a report"),
-    "export-ssp": ("flapcosim.ssp_export", "export a scenario as an SSP 1.0 package"),
-    "plot": ("flapcosim.plot", "plot a run's results (and other runs against it)"),
-    "validate": ("flapcosim.validate", "check an FMU: the project's checks and fmpy's"),
-    "env": ("flapcosim.hostenv", "print what a C host needs to run a pythonfmu FMU"),
+    "sweep": ("flapcosim.sweeps.sweep", "run a parameter sweep on local processes or a Dask cluster"),
+    "compare": ("flapcosim.sweeps.compare", "compare a sweep's or a report's metrics with a stored reference"),
+    "report": ("flapcosim.paper.report", "reproduce the paper's results and write a report"),
+    "export-ssp": ("flapcosim.interop.ssp_export", "export a scenario as an SSP 1.0 package"),
+    "plot": ("flapcosim.cosim.plot", "plot a run's results (and other runs against it)"),
+    "validate": ("flapcosim.interop.validate", "check an FMU: the project's checks and fmpy's"),
+    "env": ("flapcosim.interop.hostenv", "print what a C host needs to run a pythonfmu FMU"),
 }
 
 

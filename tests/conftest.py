@@ -25,7 +25,7 @@ def _session_cache(tmp_path_factory):
 @pytest.fixture(scope="session")
 def project_fmu(_session_cache):
     """project_fmu("EMA") -> path of EMA.fmu built from this checkout's sources."""
-    from flapcosim import project_fmus
+    from flapcosim.fmutools import project_fmus
 
     def get(identifier: str):
         return project_fmus.ensure(identifier)
@@ -39,7 +39,7 @@ def faulty_fmu(_session_cache):
     on request (parameters fault, fault_at, fault_call)."""
     from pathlib import Path
 
-    from flapcosim import fmubuild
+    from flapcosim.fmutools import fmubuild
 
     source = Path(__file__).parent / "faulty_fmu"
     return fmubuild.build_python_fmu(source, "faulty_slave.py", "flap_test_faulty", _session_cache / "Faulty.fmu")

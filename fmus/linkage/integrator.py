@@ -79,7 +79,7 @@ NONSTIFF_STEPS = 6  # ... and 6 non-stiff ones clear the count
 STIFF_FRACTION = 0.2
 
 
-# --- step control shared with the monolithic reference (flapcosim.monolithic), which runs the
+# --- step control shared with the monolithic reference (flapcosim.paper.monolithic), which runs the
 # same loop on a larger state: the RK stages need the right-hand side, these parts do not ---
 
 @njit(cache=True)

@@ -9,7 +9,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from flapcosim.fmi import read_model
+from flapcosim.cosim.fmi import read_model
 
 OUTPUTS = ("nut_velocity", "nut_position", "motor_speed", "motor_angle", "i_d", "i_q", "u_d", "u_q",
            "motor_torque", "prsm_force", "anchorage_deflection")
@@ -156,7 +156,7 @@ def test_libcosimpy_gives_the_flapcosim_result(ema_fmu, tmp_path):
     import subprocess
     import sys
 
-    from flapcosim.runner import run_file
+    from flapcosim.cosim.runner import run_file
 
     command, stop, step = 0.005, 0.3, 1e-4
     res = run_file(_constant_command_scenario(tmp_path, command, stop, step))

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flapcosim.runner import run_file
+from flapcosim.cosim.runner import run_file
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios" / "ema"
 TABLE_4_MM = {1: 10.141, 2: 9.681, 4: 7.909}  # [A24] Table 4, simulation, no load

@@ -23,7 +23,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from flapcosim.cli import main
-from flapcosim.errors import FlapcosimError
+from flapcosim.cosim.errors import FlapcosimError
 
 EXAMPLES = {"scenario": 150, "sweep": 60, "ssp": 100}
 SETTINGS = dict(derandomize=True, deadline=None, database=None, suppress_health_check=list(HealthCheck))
@@ -168,7 +168,7 @@ def assert_clean(code: int, err: str, what: str):
 
 def small_enough(path: Path, limit=100) -> bool:
     """Whether `run` on it is quick: at most `limit` macro steps (the mutations make some runs endless)."""
-    from flapcosim.scenario import load
+    from flapcosim.cosim.scenario import load
 
     try:
         return load(path).experiment.n_steps <= limit
@@ -230,7 +230,7 @@ def test_mutated_scenarios(work):
 
 
 def test_mutated_sweep_files(work):
-    from flapcosim.sweep_file import load_sweep
+    from flapcosim.sweeps.file import load_sweep
 
     seen = []
 

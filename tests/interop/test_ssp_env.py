@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from flapcosim.errors import InputError
-from flapcosim.scenario import load
+from flapcosim.cosim.errors import InputError
+from flapcosim.cosim.scenario import load
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = ROOT / "scenarios" / "system" / "flap_jacobi.toml"

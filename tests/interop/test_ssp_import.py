@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flapcosim.errors import InputError
-from flapcosim.runner import run_scenario
-from flapcosim.scenario import load
+from flapcosim.cosim.errors import InputError
+from flapcosim.cosim.runner import run_scenario
+from flapcosim.cosim.scenario import load
 
 NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
       'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '

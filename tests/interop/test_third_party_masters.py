@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flapcosim.runner import run_file
+from flapcosim.cosim.runner import run_file
 
 HERE = Path(__file__).resolve().parent
 SCENARIO = HERE.parents[1] / "scenarios" / "system" / "flap_jacobi.toml"

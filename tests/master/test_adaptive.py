@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from flapcosim.demo.oscillator import monolithic
-from flapcosim.runner import run_scenario
-from flapcosim.scenario import load
+from flapcosim.cosim.runner import run_scenario
+from flapcosim.cosim.scenario import load
 
 K = 4 * math.pi**2
 SYSTEM = """

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from flapcosim.monolithic import simulate
-from flapcosim.paper_cases import case_path
-from flapcosim.runner import run_file
+from flapcosim.paper.monolithic import simulate
+from flapcosim.paper.cases import case_path
+from flapcosim.cosim.runner import run_file
 
 CASE = "s54_ema_j1"
 STOP = 0.05

@@ -5,8 +5,8 @@ import math
 import numpy as np
 from scipy.linalg import expm
 
-from flapcosim.runner import run_scenario
-from flapcosim.scenario import load
+from flapcosim.cosim.runner import run_scenario
+from flapcosim.cosim.scenario import load
 
 
 def test_lag_alone_follows_its_exact_step_response(tmp_path, lag_fmu):

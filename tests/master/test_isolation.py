@@ -18,8 +18,8 @@ import pytest
 from fmpy.util import read_csv
 
 from flapcosim.cli import main
-from flapcosim.runner import run_scenario
-from flapcosim.scenario import load
+from flapcosim.cosim.runner import run_scenario
+from flapcosim.cosim.scenario import load
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -201,8 +201,8 @@ def test_call_timeout_is_accepted_under_isolate(tmp_path, oscillator):
 
 def test_fmu_state_calls_work_through_the_proxy(oscillator):
     """get/set/serialize FMU state: the states stay in the instance's process, the master holds handles."""
-    from flapcosim.fmi import read_model
-    from flapcosim.isolation import IsolatedSlave
+    from flapcosim.cosim.fmi import read_model
+    from flapcosim.cosim.isolation import IsolatedSlave
 
     info = read_model(oscillator["mass"])
     s = IsolatedSlave("mass", info)

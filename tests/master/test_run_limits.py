@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from flapcosim import budget
+from flapcosim.cosim import budget
 from flapcosim.cli import main
-from flapcosim.progress import Progress
+from flapcosim.cosim.progress import Progress
 
 ROOT = Path(__file__).resolve().parents[2]
 DEMO = ROOT / "scenarios" / "demo" / "two_mass.toml"
@@ -32,8 +32,8 @@ def test_check_prints_steps_rows_and_csv_size(capsys, oscillator):
 def test_csv_estimate_is_close_to_the_real_file(tmp_path, capsys, oscillator):
     assert main(["run", str(DEMO), "--out", str(tmp_path), "--quiet"]) == 0
     size = (tmp_path / "timeseries.csv").stat().st_size
-    from flapcosim.scenario import load
-    from flapcosim.system import describe
+    from flapcosim.cosim.scenario import load
+    from flapcosim.cosim.system import describe
 
     e = budget.estimate(describe(load(DEMO)))
     assert e.rows == 501 and 0.7 * size < e.csv_bytes < 1.3 * size

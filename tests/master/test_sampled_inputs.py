@@ -11,8 +11,8 @@ and the response leads.
 
 import numpy as np
 
-from flapcosim.runner import run_file
-from flapcosim.paper_cases import scenario_dir
+from flapcosim.cosim.runner import run_file
+from flapcosim.paper.cases import scenario_dir
 
 SINE = scenario_dir().parent / "ema" / "sine_2hz.toml"
 STOP = 0.3

@@ -8,8 +8,8 @@ import pytest
 from fmpy.util import read_csv
 
 from flapcosim.cli import main
-from flapcosim.runner import run_scenario
-from flapcosim.scenario import load
+from flapcosim.cosim.runner import run_scenario
+from flapcosim.cosim.scenario import load
 
 DEMO = """
 name = "adaptive"

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from flapcosim.runner import run_scenario
-from flapcosim.scenario import load
+from flapcosim.cosim.runner import run_scenario
+from flapcosim.cosim.scenario import load
 
 LAG = '''
 import math

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from flapcosim import cosim_error
+from flapcosim.paper import cosim_error
 
 
 @pytest.fixture(scope="module")

@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from flapcosim import metrics
-from flapcosim.monolithic import simulate
-from flapcosim.paper_cases import case_path
-from flapcosim.runner import run_file
+from flapcosim.sweeps import metrics
+from flapcosim.paper.monolithic import simulate
+from flapcosim.paper.cases import case_path
+from flapcosim.cosim.runner import run_file
 
 STOP = 0.4  # s: the start-up and the first reversal of the 2 Hz command
 

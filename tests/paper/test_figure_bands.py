@@ -3,8 +3,8 @@
 import numpy as np
 from matplotlib.image import imread
 
-from flapcosim.figures import make_figures
-from flapcosim.paper_cases import Series
+from flapcosim.paper.figures import make_figures
+from flapcosim.paper.cases import Series
 
 CASES = ("s53_backlash_0p05mm", "s53_backlash_0p1mm", "s53_backlash_0p5mm", "s5_ideal_1e8")
 

@@ -8,9 +8,9 @@ import pytest
 
 from flapcosim.linkage.geometry import make_geometry, shaft_angle_from_rod
 from flapcosim.linkage.parameters import resolve
-from flapcosim.paper_cases import case_path
-from flapcosim.runner import run_file
-from flapcosim.scenario import load
+from flapcosim.paper.cases import case_path
+from flapcosim.cosim.runner import run_file
+from flapcosim.cosim.scenario import load
 
 
 def test_the_swap_is_a_scenario_without_the_ema():

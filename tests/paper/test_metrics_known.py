@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from flapcosim import metrics
+from flapcosim.sweeps import metrics
 
 
 def _grid(h=1e-4, stop=1.0):
@@ -74,7 +74,7 @@ def test_pulse_count():
 
 def test_paper_relative_errors_are_magnitudes():
     """The paper reports relative errors as magnitudes (Table 4: 3.785 against 3.986 is 5.043 %)."""
-    from flapcosim import paper_cases as pc
+    from flapcosim.paper import cases as pc
 
     t = _grid(stop=1.5)
 

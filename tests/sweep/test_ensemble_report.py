@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from flapcosim.paper_cases import alpha_rms
-from flapcosim.uncertain import parse
+from flapcosim.paper.cases import alpha_rms
+from flapcosim.sweeps.uncertain import parse
 
 from sweep_helpers import ROOT, flapcosim
 
@@ -19,7 +19,7 @@ def paper_fmus(project_fmu):
 
 
 def _member_series(folder, case, k):
-    from flapcosim.ensemble import read_series
+    from flapcosim.paper.ensemble import read_series
 
     return read_series({"case": case, "out": str(folder / "ensemble" / case / f"m{k:03d}")})
 

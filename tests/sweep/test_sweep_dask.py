@@ -67,9 +67,9 @@ def test_a_point_process_that_dies_fails_only_its_point(tmp_path, demo_fmus):
     import threading
     from pathlib import Path
 
-    from flapcosim import sweep_dask
-    from flapcosim.sweep import make_jobs
-    from flapcosim.sweep_file import load_sweep
+    from flapcosim.sweeps import dask_cluster as sweep_dask
+    from flapcosim.sweeps.sweep import make_jobs
+    from flapcosim.sweeps.file import load_sweep
 
     sw = load_sweep(demo_sweep(tmp_path / "long.toml", '[sweep.parameters]\n"experiment.stop" = [300.0, 0.5]\n'))
     jobs = make_jobs(sw, tmp_path / "out")

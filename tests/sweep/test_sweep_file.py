@@ -3,7 +3,7 @@
 import pytest
 
 from flapcosim.cli import main
-from flapcosim.sweep_file import load_sweep
+from flapcosim.sweeps.file import load_sweep
 
 from sweep_helpers import SCENARIOS, demo_sweep
 

@@ -7,9 +7,9 @@ import pytest
 from scipy import stats
 
 from flapcosim.cli import main
-from flapcosim.errors import InputError
-from flapcosim.sweep_file import load_sweep
-from flapcosim.uncertain import parse
+from flapcosim.cosim.errors import InputError
+from flapcosim.sweeps.file import load_sweep
+from flapcosim.sweeps.uncertain import parse
 
 from sweep_helpers import ROOT, flapcosim
 

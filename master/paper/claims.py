@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from .paper_cases import alpha_pulses, alpha_rel, alpha_rms, omega_fluctuation, omega_rel
+from .cases import alpha_pulses, alpha_rel, alpha_rms, omega_fluctuation, omega_rel
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ Each point is one Dask task.  What a worker needs:
   the very FMU files the coordinator checked (same SHA-256).
 
 A Dask worker never loads an FMU itself: the points run in a child process
-(`python -m flapcosim.sweep_dask`, one per worker thread, reused for the points
+(`python -m flapcosim.sweeps.dask_cluster`, one per worker thread, reused for the points
 of the same FMUs) that ends with os._exit, because pythonfmu FMUs can crash at
 interpreter teardown and a forked copy of a multi-threaded Dask worker is not
 safe.  A child that dies fails its point; the next point starts a new one.
@@ -27,12 +27,12 @@ import tempfile
 import threading
 from pathlib import Path
 
-from .errors import InputError
+from ..cosim.errors import InputError
 
 
 def _materialise(sha256: str, filename: str, blob: bytes) -> Path:
     """The FMU on this worker's disk, written once per content hash."""
-    from .project_fmus import cache_dir
+    from ..fmutools.project_fmus import cache_dir
 
     target = cache_dir() / "received" / sha256[:20] / filename
     if not target.is_file():
@@ -57,7 +57,7 @@ def _point_process(fmu_hashes: frozenset) -> subprocess.Popen:
         proc.wait()
     if proc is None or proc.poll() is not None:
         log = tempfile.TemporaryFile(mode="w+")
-        proc = subprocess.Popen([sys.executable, "-m", "flapcosim.sweep_dask"], stdin=subprocess.PIPE,
+        proc = subprocess.Popen([sys.executable, "-m", "flapcosim.sweeps.dask_cluster"], stdin=subprocess.PIPE,
                                 stdout=subprocess.PIPE, stderr=log, text=True)
         proc.log, proc.fmu_hashes = log, fmu_hashes
         _local.proc = proc
@@ -159,7 +159,7 @@ def _write_point(out: Path, files: dict) -> None:
 
 
 def _serve() -> None:
-    """`python -m flapcosim.sweep_dask`: run the jobs read from stdin (one JSON line each), reply
+    """`python -m flapcosim.sweeps.dask_cluster`: run the jobs read from stdin (one JSON line each), reply
     with each summary row on stdout; end with os._exit when stdin closes (the Dask worker ended)."""
     import traceback
 

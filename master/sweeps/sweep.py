@@ -25,7 +25,7 @@ import sys
 import time
 from pathlib import Path
 
-from .errors import FlapcosimError, InputError, one_line
+from ..cosim.errors import FlapcosimError, InputError, one_line
 
 
 def add_arguments(p) -> None:
@@ -42,7 +42,7 @@ def add_arguments(p) -> None:
 
 def compute_metrics(metric_specs, columns: list[str], data) -> tuple[dict, str]:
     """Each metric of a recorded run; the first metric that cannot be computed gives the error message."""
-    from .sweep_file import parse_metric
+    from .file import parse_metric
 
     values = {}
     for name, expression in metric_specs:
@@ -56,9 +56,9 @@ def compute_metrics(metric_specs, columns: list[str], data) -> tuple[dict, str]:
 
 def run_point(job: dict) -> dict:
     """Run one point into job["out"] and return its summary row."""
-    from .results import RunResult, write
-    from .runner import run_scenario
-    from .scenario import check
+    from ..cosim.results import RunResult, write
+    from ..cosim.runner import run_scenario
+    from ..cosim.scenario import check
 
     sc = check(job["data"], Path(job["file"]))
     t0 = time.perf_counter()
@@ -127,7 +127,7 @@ def cell(v) -> str:
 
 
 def write_summary(path: Path, sweep, rows: dict) -> None:
-    from .sweep_file import RESERVED_COLUMNS
+    from .file import RESERVED_COLUMNS
 
     header = ["id", *sweep.keys, *(m.name for m in sweep.metrics), *RESERVED_COLUMNS[1:]]
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -156,17 +156,17 @@ def _local(jobs: list[dict], workers: int | None):
 
 
 def run(a) -> int:
-    from .interrupt import stop_on_signals
+    from ..cosim.interrupt import stop_on_signals
 
     with stop_on_signals():  # before the workers fork: they inherit it
         return _run(a)
 
 
 def _run(a) -> int:
-    from . import interrupt
-    from .errors import Interrupted
-    from .progress import Progress
-    from .sweep_file import load_sweep
+    from ..cosim import interrupt
+    from ..cosim.errors import Interrupted
+    from ..cosim.progress import Progress
+    from .file import load_sweep
 
     if a.workers is not None and a.workers < 1:
         raise InputError(f"--workers: expected a positive number, got {a.workers}")
@@ -187,7 +187,7 @@ def _run(a) -> int:
     if not todo:
         results = iter(())
     elif a.scheduler:
-        from .sweep_dask import run_dask
+        from .dask_cluster import run_dask
 
         results = run_dask(a.scheduler, todo, sweep.fmu_files)  # connects now: bad input before any summary
     else:
@@ -216,7 +216,7 @@ def _run(a) -> int:
     for r in failed:
         print(f"flapcosim: sweep point {r['id']} failed: {one_line(str(r['message']))}", file=sys.stderr)
     if a.plot:
-        from .sweep_plot import plot_sweep
+        from .plots import plot_sweep
 
         plot_sweep(sweep, rows, out / "plots")
     if not a.quiet:

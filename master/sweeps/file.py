@@ -29,10 +29,10 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import InputError
+from ..cosim.errors import InputError
 from .metrics import REDUCTIONS
 from .uncertain import parse as parse_uncertain
-from .scenario import EXPERIMENT_KEYS, apply_override, check, close, key_path, load_raw, split_override_key
+from ..cosim.scenario import EXPERIMENT_KEYS, apply_override, check, close, key_path, load_raw, split_override_key
 
 SWEEP_KEYS = {"mode", "parameters", "metrics"}
 MODES = ("grid", "zip")
@@ -137,7 +137,7 @@ def point_hash(resolved: dict, fmu_sha256: dict) -> str:
 
 def load_sweep(path) -> Sweep:
     """Read, expand and check a sweep file; InputError (exit 2) before anything runs."""
-    from .system import describe, settable_before_init, type_problem
+    from ..cosim.system import describe, settable_before_init, type_problem
 
     path = Path(path)
     file = path.resolve()

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
-from .scenario import close, key_path, split_override_key
+from ..cosim.errors import InputError
+from ..cosim.scenario import close, key_path, split_override_key
 
 DISTRIBUTIONS = {  # name -> (required fields, optional fields)
     "uniform": (("low", "high"), ()),
@@ -220,7 +220,7 @@ def _range_problem(kind: str, f: dict) -> str | None:
 def check_against(unc: Uncertain, file, system) -> list[str]:
     """Problems of FMU keys against the models of `system` (system.describe): the variable must exist,
     be settable and take a Real.  Keys of instances the system lacks are not checked here."""
-    from .system import settable_before_init, type_problem
+    from ..cosim.system import settable_before_init, type_problem
 
     problems = []
     for d in unc.dists:

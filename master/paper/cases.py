@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import metrics
+from ..sweeps import metrics
 
 ALPHA_INTERVAL = 1e-3  # s: the sampling of the acceleration metric (docs/paper-results.md)
 CYCLES = 2  # the window: the last CYCLES command periods
@@ -39,7 +39,7 @@ COLUMNS = ("ema.position_command", "ema.nut_position", "linkage.rod_position", "
 
 def scenario_dir() -> Path:
     """scenarios/paper of this checkout (the package is installed from the repository)."""
-    return Path(__file__).resolve().parents[1] / "scenarios" / "paper"
+    return Path(__file__).resolve().parents[2] / "scenarios" / "paper"
 
 
 def case_path(name: str, folder: Path | None = None) -> Path:
@@ -53,7 +53,7 @@ def list_cases(folder: Path | None = None) -> list[str]:
 
 def run_case(job: tuple) -> dict:
     """Worker job: (name, path, out_dir or None, overrides, stop_time, step) -> series dict."""
-    from .runner import run_file
+    from ..cosim.runner import run_file
 
     name, path, out_dir, overrides, stop_time, step = job
     res = run_file(path, out_dir=None if out_dir is None else Path(out_dir) / name,
@@ -77,10 +77,10 @@ def load_done(name: str, path: Path, runs_dir: Path, stop_time=None) -> dict | N
     scenario and FMU files (`report paper --resume`), or None."""
     import json
 
-    from .fmi import sha256_of
-    from .scenario import load
-    from .sweep import read_timeseries
-    from .system import resolve_fmu
+    from ..cosim.fmi import sha256_of
+    from ..cosim.scenario import load
+    from ..sweeps.sweep import read_timeseries
+    from ..cosim.system import resolve_fmu
 
     run = runs_dir / name
     try:

@@ -25,7 +25,7 @@ from concurrent.futures import FIRST_COMPLETED, CancelledError, ProcessPoolExecu
 from concurrent.futures.process import BrokenProcessPool
 from typing import Callable, Iterable, Iterator
 
-from . import interrupt
+from ..cosim import interrupt
 
 
 class JobFailed(Exception):
@@ -40,7 +40,7 @@ def _run(fn, arg):
 
 
 def _init_worker(parent: int) -> None:
-    from .isolation import die_with_parent
+    from ..cosim.isolation import die_with_parent
 
     die_with_parent(parent)
 

@@ -1,7 +1,7 @@
 """`flapcosim report cosim-error`: the co-simulation's deviation from the monolithic reference.
 
 The 2 Hz case with one clearance joint (scenarios/paper/s54_ema_j1.toml) is run
-- monolithically (flapcosim.monolithic, rtol 1e-8, and 1e-9 to show the reference has converged);
+- monolithically (flapcosim.paper.monolithic, rtol 1e-8, and 1e-9 to show the reference has converged);
 - as a co-simulation for every communication step in STEPS, Jacobi and Gauss-Seidel,
   extrapolation 0 and 1.
 Deviations over the window (the last two cycles), in the report's metrics:
@@ -31,7 +31,7 @@ TARGETS = {"theta": 0.005, "alpha": 0.05}
 
 def _job(spec):
     """Worker: ('mono', rtol) or ('cosim', algorithm, extrapolation, step) -> (t, theta, omega) or error."""
-    from .paper_cases import case_path
+    from .cases import case_path
 
     path = case_path(CASE)
     t0 = time.perf_counter()
@@ -41,7 +41,7 @@ def _job(spec):
         t, rec = simulate(path, rtol=spec[1])
         return {"t": t, "theta": rec["linkage.shaft_angle"], "omega": rec["linkage.shaft_speed"],
                 "wall": time.perf_counter() - t0, "ok": True}
-    from .runner import run_file
+    from ..cosim.runner import run_file
 
     _, alg, ex, h = spec
     over = [("experiment.algorithm", alg), ("experiment.extrapolation", ex)]
@@ -53,7 +53,7 @@ def _job(spec):
 
 
 def _deviation(run, ref, last):
-    from .metrics import interval_rate
+    from ..sweeps.metrics import interval_rate
 
     t = run["t"]
     idx = np.rint((t - ref["t"][0]) / REF_GRID).astype(int)
@@ -78,9 +78,10 @@ def _deviation(run, ref, last):
 
 def run_study(out: Path, workers=None, steps=STEPS) -> list[dict]:
     """Run the study, write DIR/cosim_error.json, DIR/report.md and DIR/figures; return the records."""
-    from . import interrupt, project_fmus
-    from .errors import Interrupted
-    from .pool import JobFailed, run_jobs
+    from ..cosim import interrupt
+    from ..fmutools import project_fmus
+    from ..cosim.errors import Interrupted
+    from ..sweeps.pool import JobFailed, run_jobs
 
     out.mkdir(parents=True, exist_ok=True)
     for ident in ("EMA", "Linkage"):
@@ -98,7 +99,7 @@ def run_study(out: Path, workers=None, steps=STEPS) -> list[dict]:
                           interrupt.received())
     ref, ref9 = results[("mono", 1e-8)], results[("mono", 1e-9)]
     if isinstance(ref, JobFailed) or isinstance(ref9, JobFailed):
-        from .errors import SimulationError
+        from ..cosim.errors import SimulationError
 
         raise SimulationError(f"the monolithic reference failed: {ref if isinstance(ref, JobFailed) else ref9}")
     last = 1.0  # two cycles of the 2 Hz command

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .paper_cases import DEG
+from .cases import DEG
 
 SIGNALS = {  # name -> (label, getter(series) -> (t, y) in the paper's units)
     "x": ("EMA displacement (mm)", lambda s: (s.t, 1e3 * s.x)),

@@ -17,7 +17,7 @@ import sysconfig
 import zipfile
 from pathlib import Path
 
-from .errors import InputError
+from ..cosim.errors import InputError
 
 
 def libpython() -> Path:
@@ -64,7 +64,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from .fmi import read_model
+    from ..cosim.fmi import read_model
 
     info = read_model(Path(args.fmu))  # InputError for a missing or broken FMU
     if not is_pythonfmu(info.path):

@@ -8,7 +8,7 @@
 `report paper` writes DIR/report.md, DIR/paper_tables.json (one record per simulated value of
 Tables 4-8 and sections 5.1, 5.2, 5.6), DIR/paper_claims.json (one record per qualitative
 claim), DIR/figures/*.png and DIR/runs/<case>/ (each run's timeseries.csv and run.json).
-Metric definitions: flapcosim.paper_cases; the paper's values: flapcosim.paper_data.
+Metric definitions: flapcosim.paper.cases; the paper's values: flapcosim.paper.data.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import sys
 import time
 from pathlib import Path
 
-from .errors import InputError
+from ..cosim.errors import InputError
 
 
 def add_arguments(p) -> None:
@@ -44,7 +44,7 @@ def add_arguments(p) -> None:
 
 
 def run(a) -> int:
-    from .interrupt import stop_on_signals
+    from ..cosim.interrupt import stop_on_signals
 
     with stop_on_signals():  # before the workers fork: they inherit it
         return _run(a)
@@ -65,7 +65,7 @@ def _run(a) -> int:
 
 def _needed(cases: list[str]) -> list[str]:
     """The cases plus the ideal baselines their cells use (claims are evaluated where their cases ran)."""
-    from .paper_data import CELLS
+    from .data import CELLS
 
     out = list(dict.fromkeys(cases))
     for c in CELLS:
@@ -85,10 +85,11 @@ def run_cases(names: list[str], out_dir: Path | None, workers: int | None, stop_
               progress=True, resume=False) -> dict:
     """Run the cases in worker processes; return name -> Series.  Raises InputError for unknown ones,
     Interrupted after SIGINT/SIGTERM (the finished cases' runs are kept for --resume)."""
-    from . import interrupt, project_fmus
-    from .errors import Interrupted
-    from .paper_cases import Series, case_path, load_done, run_case
-    from .pool import JobFailed, run_jobs
+    from ..cosim import interrupt
+    from ..fmutools import project_fmus
+    from ..cosim.errors import Interrupted
+    from .cases import Series, case_path, load_done, run_case
+    from ..sweeps.pool import JobFailed, run_jobs
 
     paths = {n: case_path(n) for n in names}
     missing = [f"{n} ({p})" for n, p in paths.items() if not p.is_file()]
@@ -124,7 +125,7 @@ def run_cases(names: list[str], out_dir: Path | None, workers: int | None, stop_
         raise Interrupted(f"report interrupted by {interrupt.name(sig)}: {len(series)} of {len(names)} cases "
                           f"finished{kept}", sig)
     if failed:
-        from .errors import SimulationError
+        from ..cosim.errors import SimulationError
 
         raise SimulationError("cases failed: " + "; ".join(failed))
     return series
@@ -132,8 +133,8 @@ def run_cases(names: list[str], out_dir: Path | None, workers: int | None, stop_
 
 def cell_records(S: dict) -> list[tuple]:
     """(cell, record) for every paper cell whose case (and ideal) ran, in the paper's table order."""
-    from .paper_cases import MEASURES
-    from .paper_data import CELLS
+    from .cases import MEASURES
+    from .data import CELLS
 
     out = []
     for c in CELLS:
@@ -155,7 +156,7 @@ TABLE_ORDER = ["Table 4", "Table 5", "Section 5.1", "Section 5.2", "Table 6", "T
 
 
 def _paper(a) -> int:
-    from .paper_cases import list_cases
+    from .cases import list_cases
 
     if a.case and a.cases:
         raise InputError("flapcosim report: give --case or --cases, not both")
@@ -205,9 +206,9 @@ def _check_ensemble_arguments(a) -> None:
 def write_report(S: dict, out: Path, run_wall: float, figures: bool = True, cosim: list | None = None,
                  ensemble=None) -> str:
     """Write DIR/report.md, the JSON files and the figures; return the one-line summary.
-    With an `ensemble` (flapcosim.ensemble) the records, tables, figures and summary gain its statistics."""
-    from . import paper_claims
-    from .paper_data import meets_target, target
+    With an `ensemble` (flapcosim.paper.ensemble) the records, tables, figures and summary gain its statistics."""
+    from . import claims as paper_claims
+    from .data import meets_target, target
 
     cells = cell_records(S)
     claims = paper_claims.evaluate(S)

@@ -2,7 +2,7 @@
 
 `IsolatedSlave` is what the master gets for an instance with `isolation =
 "process"` (or under `flapcosim run --isolate`).  Its child
-(`python -m flapcosim.isolation`) drives an ordinary `fmi.Slave`, so every FMI
+(`python -m flapcosim.cosim.isolation`) drives an ordinary `fmi.Slave`, so every FMI
 call and its error messages are the in-process ones.  A segfault, abort or
 os._exit in the FMU ends only the child, and a call that does not return
 within `call_timeout` seconds gets the child killed; either way the master
@@ -109,7 +109,7 @@ class IsolatedSlave:
             os.ftruncate(shm, _INDEX.size)
             self._index = mmap.mmap(shm, _INDEX.size)
             self._proc = subprocess.Popen(
-                [sys.executable, "-m", "flapcosim.isolation", str(req_r), str(rep_w), str(shm), str(os.getpid())],
+                [sys.executable, "-m", "flapcosim.cosim.isolation", str(req_r), str(rep_w), str(shm), str(os.getpid())],
                 stdin=subprocess.DEVNULL, pass_fds=(req_r, rep_w, shm))
         finally:
             for fd in (req_r, rep_w, shm):
@@ -364,7 +364,7 @@ def _serve(req: int, rep: int, shm: int, parent: int) -> None:
             reply = ("error", (type(e).__module__, type(e).__name__, str(e), e.__dict__), logs)
         except Exception as e:  # a bug of ours here: the call fails, with its name
             message = f"instance '{slave.name if slave else '?'}': {_fmi_name(op)}: {type(e).__name__}: {e}"
-            reply = ("error", ("flapcosim.errors", "SimulationError", message, {"time": None}), logs)
+            reply = ("error", ("flapcosim.cosim.errors", "SimulationError", message, {"time": None}), logs)
         _write_frame(rep, pickle.dumps(reply, pickle.HIGHEST_PROTOCOL))
         logs.clear()
     sys.stdout.flush()

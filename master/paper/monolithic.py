@@ -17,16 +17,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from . import interrupt
-from .errors import Interrupted
-from .ema import kernel as EK
-from .ema.dynamics import NX, V_N, X_N, derivatives
-from .ema.parameters import DEFAULTS as EMA_DEFAULTS
-from .ema.parameters import P_FI, pack
-from .linkage.dynamics import AUX_FDRIVE, AUX_SIZE, AUX_THDD, S, evaluate
-from .linkage.integrator import A21, A31, A32, A41, A42, A43, A51, A52, A53, A54, A61, A62, A63, A64, A65
-from .linkage.integrator import B1, B3, B4, B5, B6, error_norm, latch_contacts, next_step, onset_step
-from .linkage.model import LinkageModel
+from ..cosim import interrupt
+from ..cosim.errors import Interrupted
+from ..ema import kernel as EK
+from ..ema.dynamics import NX, V_N, X_N, derivatives
+from ..ema.parameters import DEFAULTS as EMA_DEFAULTS
+from ..ema.parameters import P_FI, pack
+from ..linkage.dynamics import AUX_FDRIVE, AUX_SIZE, AUX_THDD, S, evaluate
+from ..linkage.integrator import A21, A31, A32, A41, A42, A43, A51, A52, A53, A54, A61, A62, A63, A64, A65
+from ..linkage.integrator import B1, B3, B4, B5, B6, error_norm, latch_contacts, next_step, onset_step
+from ..linkage.model import LinkageModel
 
 RTOL = 1e-8  # relative tolerance of the joint integration
 ATOL_SCALE = 1e-2  # the linkage's absolute tolerances times this
@@ -111,7 +111,7 @@ def _advance(t, t_end, z, h, flags, vd0, ud, uq, u_load, p, G, cb, om, sl, atol,
 
 
 def _signal_value(spec: dict, t: float) -> float:
-    from .signals import make_signal
+    from ..cosim.signals import make_signal
 
     return float(make_signal(spec)(t))
 
@@ -120,7 +120,7 @@ def simulate(path, overrides=(), stop_time=None, rtol=RTOL, record_every=1):
     """Run a scenarios/paper EMA case monolithically; returns (t, {name: array}) on the controller's
     sample grid (every `record_every` samples).  Master inputs: ema.position_command and
     linkage.load_torque as in the scenario."""
-    from .scenario import load
+    from ..cosim.scenario import load
 
     sc = load(path, overrides, stop_time)
     if set(sc.fmus) != {"ema", "linkage"}:

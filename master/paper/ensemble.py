@@ -1,9 +1,9 @@
 """`flapcosim report paper --ensemble N`: every case run N times over the uncertain inputs of
 scenarios/paper/uncertain.toml, the cells and claims judged over the members.
 
-Member k of every case uses row k of one unit sample (flapcosim.uncertain), so members pair across
+Member k of every case uses row k of one unit sample (flapcosim.sweeps.uncertain), so members pair across
 cases by their index: a claim is checked on member k's cases together, a cell against member k's
-ideal.  The members are sweep points (flapcosim.sweep.run_point), run on local processes or a Dask
+ideal.  The members are sweep points (flapcosim.sweeps.sweep.run_point), run on local processes or a Dask
 cluster, into DIR/ensemble/<case>/m<k>/, and `--resume` reuses those already done with the same
 resolved scenario.  The nominal runs (`ours`) are the report's own, unchanged.
 """
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, SimulationError
+from ..cosim.errors import InputError, SimulationError
 
 HOLDS, FAILS = 0.9, 0.1  # the verdict thresholds on the share of members in which a claim holds
 PREFIXES = (8, 16, 32)  # convergence: the verdicts over the first N members (Sobol prefixes are designs too)
@@ -29,7 +29,7 @@ FOLDER = "ensemble"
 
 
 def uncertain_file() -> Path:
-    from .paper_cases import scenario_dir
+    from .cases import scenario_dir
 
     return scenario_dir() / "uncertain.toml"
 
@@ -50,8 +50,8 @@ class Ensemble:
 
 
 def load_uncertain(path: Path, seed: int | None):
-    from .scenario import read_toml
-    from .uncertain import parse
+    from ..cosim.scenario import read_toml
+    from ..sweeps.uncertain import parse
 
     path = Path(path).resolve()
     if not path.is_file():
@@ -66,11 +66,11 @@ def load_uncertain(path: Path, seed: int | None):
 
 def member_jobs(names: list[str], unc, file: Path, n: int, out: Path, stop_time=None) -> tuple[list[dict], dict]:
     """The sweep jobs of n members of every case, and the FMU files they need (instance -> (path, sha))."""
-    from .paper_cases import case_path
-    from .scenario import apply_override, check, load_raw
-    from .sweep_file import point_hash
-    from .system import describe
-    from .uncertain import check_against, start_values
+    from .cases import case_path
+    from ..cosim.scenario import apply_override, check, load_raw
+    from ..sweeps.file import point_hash
+    from ..cosim.system import describe
+    from ..sweeps.uncertain import check_against, start_values
 
     rows = unc.unit(n)
     jobs, fmu_files, problems = [], {}, []
@@ -99,8 +99,8 @@ def member_jobs(names: list[str], unc, file: Path, n: int, out: Path, stop_time=
 
 def run_members(jobs: list[dict], fmu_files: dict, workers=None, scheduler=None, resume=False) -> dict:
     """Run the jobs (sweep points); return id -> summary row."""
-    from .progress import Progress
-    from .sweep import reused_row
+    from ..cosim.progress import Progress
+    from ..sweeps.sweep import reused_row
 
     rows = {}
     if resume:
@@ -115,7 +115,7 @@ def run_members(jobs: list[dict], fmu_files: dict, workers=None, scheduler=None,
     if not todo:
         return rows
     if scheduler:
-        from .sweep_dask import run_dask
+        from ..sweeps.dask_cluster import run_dask
 
         results = run_dask(scheduler, todo, fmu_files)
     else:
@@ -131,8 +131,8 @@ def run_members(jobs: list[dict], fmu_files: dict, workers=None, scheduler=None,
 
 
 def _local(jobs: list[dict], workers):
-    from .pool import JobFailed, run_jobs
-    from .sweep import make_row, run_point
+    from ..sweeps.pool import JobFailed, run_jobs
+    from ..sweeps.sweep import make_row, run_point
 
     for i, result in run_jobs(run_point, jobs, workers):
         yield i, make_row(jobs[i], {}, "failed", str(result), None) if isinstance(result, JobFailed) else result
@@ -140,7 +140,7 @@ def _local(jobs: list[dict], workers):
 
 def read_series(job: dict):
     """The paper_cases.Series of a member run from its folder."""
-    from .paper_cases import COLUMNS, Series
+    from .cases import COLUMNS, Series
 
     pdir = Path(job["out"])
     meta = json.loads((pdir / "run.json").read_text())
@@ -160,9 +160,9 @@ def read_series(job: dict):
 
 def judge(jobs: list[dict], rows: dict, n: int, cells: list, band_keys: list) -> tuple[list, dict, dict, list]:
     """Per member: the cells' values and the claims' verdicts; the figures' 5-95 % bands."""
-    from . import paper_claims
+    from . import claims as paper_claims
     from .figures import SIGNALS
-    from .paper_cases import MEASURES
+    from .cases import MEASURES
 
     by_member: dict[int, list[dict]] = {}
     failed = []
@@ -197,7 +197,7 @@ def judge(jobs: list[dict], rows: dict, n: int, cells: list, band_keys: list) ->
 def run_ensemble(names: list[str], out: Path, n: int, seed: int | None, uncertain: Path | None, workers=None,
                  scheduler=None, resume=False, stop_time=None) -> Ensemble:
     from .figures import FIGURES
-    from .paper_data import CELLS
+    from .data import CELLS
 
     if n < 1:
         raise InputError(f"flapcosim report: --ensemble must be >= 1, got {n}")

@@ -48,7 +48,7 @@ def _extract(path: Path) -> Path:
     import tempfile
     import zlib
 
-    from .project_fmus import cache_dir
+    from ..fmutools.project_fmus import cache_dir
 
     h = hashlib.sha256(path.read_bytes()).hexdigest()[:20]
     target = cache_dir() / "ssp" / h

@@ -59,7 +59,7 @@ def build_python_fmu(source_dir: Path, slave_file: str, package_name: str, dest:
     """
     dest = Path(dest)
     dest.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [sys.executable, "-m", "flapcosim.fmubuild", str(source_dir), slave_file, package_name, str(dest)]
+    cmd = [sys.executable, "-m", "flapcosim.fmutools.fmubuild", str(source_dir), slave_file, package_name, str(dest)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         detail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
@@ -79,7 +79,7 @@ def _stage(source_dir: Path, slave_file: str, package_name: str, stage: Path) ->
     # compiled kernels cached outside the extraction folder, which other masters make anew each run
     shutil.copy2(Path(__file__).with_name("fmu_numba_cache.py"), pkg / "numba_cache.py")
     with open(init, "a") as f:
-        f.write("\n\n# added by flapcosim.fmubuild: numba's cache survives a new extraction\n"
+        f.write("\n\n# added by flapcosim.fmutools.fmubuild: numba's cache survives a new extraction\n"
                 "from . import numba_cache as _numba_cache\n\n_numba_cache.install(__name__, __path__[0])\n")
     slave = stage / f"{package_name}_slave.py"
     shutil.copy2(source_dir / slave_file, slave)
@@ -151,7 +151,7 @@ def finish_model_description(root: ET.Element, units: dict, feedthrough: dict, s
         if unit is None:
             raise BuildError(f"{source}: UNITS has no entry for Real variable '{name}'")
         if unit not in UNITS:
-            raise BuildError(f"{source}: unit '{unit}' of '{name}' is not in flapcosim.units.UNITS")
+            raise BuildError(f"{source}: unit '{unit}' of '{name}' is not in flapcosim.fmutools.units.UNITS")
         real.set("unit", unit)
         if name in (nominals or {}):  # the magnitude an adaptive master scales its error by
             real.set("nominal", repr(float(nominals[name])))
@@ -213,7 +213,7 @@ def finish_model_description(root: ET.Element, units: dict, feedthrough: dict, s
 
 
 def _main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m flapcosim.fmubuild")
+    ap = argparse.ArgumentParser(prog="python -m flapcosim.fmutools.fmubuild")
     ap.add_argument("source_dir", type=Path)
     ap.add_argument("slave_file")
     ap.add_argument("package_name")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import project_fmus
+from ..fmutools import project_fmus
 from .errors import InputError, SimulationError
 from .fmi import ModelInfo, Slave, Variable, read_model
 from .scenario import Scenario, close, is_fmu_path, key_path, split_ref

@@ -15,8 +15,8 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from .errors import InputError
-from .ssp import BASE, PARAMETER_SET, SSD, q as _q
+from ..cosim.errors import InputError
+from ..cosim.ssp import BASE, PARAMETER_SET, SSD, q as _q
 
 
 def _num(v) -> str:
@@ -136,13 +136,13 @@ def build_ssd(sc, system) -> tuple[ET.Element, dict[str, Path]]:
 
 
 def _sha(path: Path) -> str:
-    from .fmi import sha256_of
+    from ..cosim.fmi import sha256_of
 
     return sha256_of(path)
 
 
 def export(sc, out: Path) -> Path:
-    from .system import describe
+    from ..cosim.system import describe
 
     system = describe(sc)
     root, resources = build_ssd(sc, system)
@@ -167,7 +167,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from .scenario import load, parse_set
+    from ..cosim.scenario import load, parse_set
 
     if not args.out.endswith(".ssp"):
         raise InputError(f"flapcosim export-ssp: --out {args.out!r}: expected a file name ending in .ssp")

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from .errors import InputError
+from ..cosim.errors import InputError
 
 DEFAULT_RTOL = 1e-6
 
@@ -103,14 +103,14 @@ def _read_json(path: Path) -> dict:
 
 
 def _csv_value(text: str):
-    from .scenario import parse_value
+    from ..cosim.scenario import parse_value
 
     return None if text == "" else parse_value(text)
 
 
 def read_results(path: Path) -> tuple[dict[str, Record], Path]:
     """The records of a sweep folder (summary.csv) or of a JSON file of records, by id."""
-    from .sweep_file import RESERVED_COLUMNS
+    from .file import RESERVED_COLUMNS
 
     path = Path(path)
     if path.is_dir():
