@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def per_step(path: str, isolate: bool, steps: int, only: str | None = None) -> float:
     from flapcosim.cosim.algorithm import Coupling
-    from flapcosim.cosim.scenario import load
+    from flapcosim.cosim.scenario_files import load
     from flapcosim.cosim.system import describe, instantiate
 
     sc = load(path, isolate=isolate and only is None)

@@ -24,7 +24,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from flapcosim.fmutools import project_fmus
 from flapcosim.cosim.runner import run_scenario
-from flapcosim.cosim.scenario import load
+from flapcosim.cosim.scenario_files import load
 
 HERE = Path(__file__).resolve().parent
 

@@ -39,7 +39,7 @@ def child(case_file: str, stop_time: float | None) -> dict:
     t_import = time.perf_counter()
     from flapcosim.cosim import fmi
     from flapcosim.cosim.runner import run_scenario
-    from flapcosim.cosim.scenario import load
+    from flapcosim.cosim.scenario_files import load
 
     inside: dict[str, float] = {}  # instance -> time inside its calls while stepping
     loading: dict[str, float] = {}  # instance -> time to instantiate and initialise it

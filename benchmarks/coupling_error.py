@@ -14,7 +14,7 @@ import numpy as np
 
 from flapcosim.demo.oscillator import monolithic
 from flapcosim.cosim.runner import run_scenario
-from flapcosim.cosim.scenario import load
+from flapcosim.cosim.scenario_files import load
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "demo" / "two_mass.toml"
 K = 4 * math.pi**2

@@ -29,7 +29,8 @@ def _warn_ignored(sc) -> None:
 
 def cmd_run(a) -> int:
     from .cosim.runner import run_scenario, stderr_log
-    from .cosim.scenario import load, parse_set
+    from .cosim.overrides import parse_set
+    from .cosim.scenario_files import load
 
     sc = load(a.scenario, parse_set(a.set), a.stop_time, a.step, isolate=a.isolate)
     if not a.quiet:
@@ -60,7 +61,8 @@ def cmd_run(a) -> int:
 def cmd_check(a) -> int:
     from .cosim.budget import estimate, oversized
     from .cosim.runner import check_scenario
-    from .cosim.scenario import load, parse_set
+    from .cosim.overrides import parse_set
+    from .cosim.scenario_files import load
 
     sc = load(a.scenario, parse_set(a.set), step=a.step)
     _warn_ignored(sc)

@@ -22,7 +22,8 @@ from .errors import InputError, SimulationError, Terminated
 from .interrupt import stop_on_signals
 from .progress import Progress
 from .results import LiveFiles, RunResult
-from .scenario import Scenario, load
+from .scenario import Scenario
+from .scenario_files import load
 from .stepping import Stepper, fixed_statistics
 from .system import System, describe, instantiate
 

@@ -1,10 +1,10 @@
-"""Scenario files: TOML read with tomllib, `extends` deep-merged, checked at the boundary.
+"""Scenarios: the checked structure of a scenario's data, and the names its messages use.
 
-A scenario is data.  `load` returns it as a plain dict (`resolved`) plus the typed
-pieces the runner needs; every problem is reported with the file and the key
-path (`experiment.step`, `fmus.ema.parameters."prsm.clearance"`), with close
-matches for misspelt keys.  Checks that need the FMUs' model descriptions
-(variables, causalities, units) live in system.py.
+A scenario is data.  `check` turns the merged data (scenario_files.load reads it) into a
+`Scenario`: a plain dict (`resolved`) plus the typed pieces the runner needs; every problem is
+reported with the file and the key path (`experiment.step`, `fmus.ema.parameters."prsm.clearance"`),
+with close matches for misspelt keys.  Checks that need the FMUs' model descriptions (variables,
+causalities, units) live in system.py.
 """
 
 from __future__ import annotations
@@ -13,7 +13,6 @@ import copy
 import difflib
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -51,51 +50,6 @@ def close(word: str, options) -> str:
     return f" (did you mean {', '.join(repr(x) for x in m)}?)" if m else ""
 
 
-MAX_DEPTH = 32  # tables and arrays within each other: a scenario needs 5; far deeper ones exhaust the stack
-
-
-def read_toml(path: Path) -> dict:
-    try:
-        with open(path, "rb") as f:
-            data = tomllib.load(f)
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such scenario file") from None
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"{path}: malformed TOML: {e}") from None
-    except RecursionError:
-        raise InputError(f"{path}: nested more than {MAX_DEPTH} levels deep") from None
-    except UnicodeDecodeError as e:
-        raise InputError(f"{path}: not UTF-8 text: {e.reason} at byte {e.start}") from None
-    except OSError as e:
-        raise InputError(f"{path}: cannot read: {e.strerror}") from None
-    deep = _too_deep(data, ())
-    if deep is not None:
-        raise InputError(f"{path}: {key_path(*deep[:3])}...: nested more than {MAX_DEPTH} levels deep")
-    return data
-
-
-def _too_deep(node, where: tuple) -> tuple | None:
-    if len(where) > MAX_DEPTH:
-        return where
-    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
-    for k, v in items:
-        found = _too_deep(v, where + (k if isinstance(k, str) else f"[{k}]",))
-        if found is not None:
-            return found
-    return None
-
-
-def deep_merge(base: dict, over: dict) -> dict:
-    """Tables merge key by key; any other value (arrays included) is replaced."""
-    out = copy.deepcopy(base)
-    for k, v in over.items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict):
-            out[k] = deep_merge(out[k], v)
-        else:
-            out[k] = copy.deepcopy(v)
-    return out
-
-
 def split_ref(ref: str, instances) -> tuple[str, str]:
     """`INSTANCE.VARIABLE` -> (instance, variable).  Instance names of flattened SSP systems hold dots
     (`Plant.mass`) and so do variable names (`prsm.clearance`): the longest instance name that
@@ -109,86 +63,6 @@ def split_ref(ref: str, instances) -> tuple[str, str]:
 
 def is_fmu_path(ref: str) -> bool:
     return ref.endswith(".fmu") or "/" in ref or "\\" in ref
-
-
-def load_raw(path: Path, _seen=()) -> dict:
-    """The scenario at `path` with its `extends` chain merged.
-
-    FMU paths are made absolute relative to the file that names them, so a
-    scenario extending one in another folder still finds its FMUs.
-    """
-    path = Path(path).resolve()
-    if path in _seen:
-        raise InputError(f"{path}: extends: circular ({' -> '.join(p.name for p in _seen + (path,))})")
-    data = read_toml(path)
-    fmus = data.get("fmus")
-    for inst, spec in (fmus.items() if isinstance(fmus, dict) else ()):
-        if isinstance(spec, dict) and isinstance(spec.get("fmu"), str) and is_fmu_path(spec["fmu"]):
-            spec["fmu"] = str((path.parent / spec["fmu"]).resolve())
-    ext = data.pop("extends", None)
-    if ext is None:
-        return data
-    if not isinstance(ext, str):
-        raise InputError(f"{path}: extends: expected a file name (string), got {type(ext).__name__}")
-    base_path = (path.parent / ext).resolve()
-    if not base_path.is_file():
-        raise InputError(f"{path}: extends: no such file {base_path}")
-    return deep_merge(load_raw(base_path, _seen + (path,)), data)
-
-
-# -- overrides: --set and sweep keys ------------------------------------------
-
-def parse_value(text: str):
-    """A --set value: TOML syntax when it parses (1e8, true, "x", [1, 2]), else a bare string."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
-
-
-def parse_set(items: list[str] | None) -> list[tuple[str, object]]:
-    """`--set KEY=VALUE ...` as (key, value) pairs."""
-    out = []
-    for item in items or []:
-        key, eq, value = item.partition("=")
-        if not eq or not key:
-            raise InputError(f"--set {item!r}: expected INSTANCE.VARIABLE=VALUE")
-        out.append((key.strip(), parse_value(value.strip())))
-    return out
-
-
-def split_override_key(key: str, instances=()) -> list[str]:
-    """`ema.prsm.clearance` -> fmus.ema.parameters."prsm.clearance";
-    `experiment.stop` -> experiment.stop; `inputs."ema.position_command".frequency`."""
-    if key.startswith("experiment."):
-        return ["experiment", key[len("experiment."):]]
-    if key.startswith("inputs."):
-        rest = key[len("inputs."):]
-        if rest.startswith('"'):
-            end = rest.find('"', 1)
-            if end < 0 or not rest[end + 1:].startswith("."):
-                raise InputError(f"override '{key}': expected inputs.\"INSTANCE.VARIABLE\".FIELD")
-            return ["inputs", rest[1:end], rest[end + 2:]]
-        raise InputError(f"override '{key}': quote the input name: inputs.\"INSTANCE.VARIABLE\".FIELD")
-    inst, var = split_ref(key, instances)
-    if not inst or not var:
-        raise InputError(f"override '{key}': expected INSTANCE.VARIABLE=VALUE")
-    return ["fmus", inst, "parameters", var]
-
-
-def apply_override(data: dict, key: str, value) -> None:
-    parts = split_override_key(key, data.get("fmus") or ())
-    fmus, inputs = (v if isinstance(v, dict) else {} for v in (data.get("fmus"), data.get("inputs")))
-    if parts[0] == "fmus" and parts[1] not in fmus:
-        raise InputError(f"override '{key}': no instance '{parts[1]}'{close(parts[1], fmus)}")
-    if parts[0] == "inputs" and parts[1] not in inputs:
-        raise InputError(f"override '{key}': no master input '{parts[1]}'{close(parts[1], inputs)}")
-    node = data
-    for i, p in enumerate(parts[:-1]):
-        node = node.setdefault(p, {})
-        if not isinstance(node, dict):
-            raise InputError(f"override '{key}': {key_path(*parts[:i + 1])} is not a table")
-    node[parts[-1]] = value
 
 
 # -- the checked scenario ---------------------------------------------------------
@@ -496,31 +370,3 @@ def check(data: dict, file: Path) -> Scenario:
     if exp.call_timeout is not None:  # only when given: the resolved scenario (and sweep hashes) stay as they were
         resolved["experiment"]["call_timeout"] = exp.call_timeout
     return Scenario(file, name, exp, fmus, connections, inputs, outputs, resolved, transforms)
-
-
-def load(path, overrides: list[tuple[str, object]] = (), stop_time=None, step=None, isolate=False) -> Scenario:
-    """Read, merge, override and check a scenario file; `isolate`: every instance in a child process."""
-    path = Path(path)
-    ssp_info = None
-    if path.suffix == ".ssp" or (path / "SystemStructure.ssd").is_file():  # an SSP package, or unzipped
-        from .ssp_import import read_ssp
-
-        data = read_ssp(path, step)
-        ssp_info = data.pop("ssp")  # where the step came from, ignored names: for run.json
-    else:
-        data = load_raw(path)
-    for key, value in overrides:
-        apply_override(data, key, value)
-    if stop_time is not None:
-        data.setdefault("experiment", {})["stop"] = stop_time
-    if step is not None:
-        data.setdefault("experiment", {})["step"] = step
-    if isolate:
-        for spec in (data.get("fmus") or {}).values():
-            if isinstance(spec, dict):
-                spec["isolation"] = "process"
-    sc = check(data, path.resolve())
-    if ssp_info is not None:
-        sc.resolved["ssp"] = ssp_info
-    return sc
-

@@ -167,7 +167,8 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..cosim.scenario import load, parse_set
+    from ..cosim.overrides import parse_set
+    from ..cosim.scenario_files import load
 
     if not args.out.endswith(".ssp"):
         raise InputError(f"flapcosim export-ssp: --out {args.out!r}: expected a file name ending in .ssp")

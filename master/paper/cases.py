@@ -78,8 +78,8 @@ def load_done(name: str, path: Path, runs_dir: Path, stop_time=None) -> dict | N
     import json
 
     from ..cosim.fmi import sha256_of
-    from ..cosim.scenario import load
-    from ..sweeps.sweep import read_timeseries
+    from ..cosim.scenario_files import load
+    from ..sweeps.points import read_timeseries
     from ..cosim.system import resolve_fmu
 
     run = runs_dir / name

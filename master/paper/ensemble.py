@@ -3,7 +3,7 @@ scenarios/paper/uncertain.toml, the cells and claims judged over the members.
 
 Member k of every case uses row k of one unit sample (flapcosim.sweeps.uncertain), so members pair across
 cases by their index: a claim is checked on member k's cases together, a cell against member k's
-ideal.  The members are sweep points (flapcosim.sweeps.sweep.run_point), run on local processes or a Dask
+ideal.  The members are sweep points (flapcosim.sweeps.points.run_point), run on local processes or a Dask
 cluster, into DIR/ensemble/<case>/m<k>/, and `--resume` reuses those already done with the same
 resolved scenario.  The nominal runs (`ours`) are the report's own, unchanged.
 """
@@ -50,7 +50,7 @@ class Ensemble:
 
 
 def load_uncertain(path: Path, seed: int | None):
-    from ..cosim.scenario import read_toml
+    from ..cosim.scenario_files import read_toml
     from ..sweeps.uncertain import parse
 
     path = Path(path).resolve()
@@ -67,7 +67,9 @@ def load_uncertain(path: Path, seed: int | None):
 def member_jobs(names: list[str], unc, file: Path, n: int, out: Path, stop_time=None) -> tuple[list[dict], dict]:
     """The sweep jobs of n members of every case, and the FMU files they need (instance -> (path, sha))."""
     from .cases import case_path
-    from ..cosim.scenario import apply_override, check, load_raw
+    from ..cosim.overrides import apply_override
+    from ..cosim.scenario import check
+    from ..cosim.scenario_files import load_raw
     from ..sweeps.file import point_hash
     from ..cosim.system import describe
     from ..sweeps.uncertain import check_against, start_values
@@ -100,7 +102,7 @@ def member_jobs(names: list[str], unc, file: Path, n: int, out: Path, stop_time=
 def run_members(jobs: list[dict], fmu_files: dict, workers=None, scheduler=None, resume=False) -> dict:
     """Run the jobs (sweep points); return id -> summary row."""
     from ..cosim.progress import Progress
-    from ..sweeps.sweep import reused_row
+    from ..sweeps.points import reused_row
 
     rows = {}
     if resume:
@@ -132,7 +134,7 @@ def run_members(jobs: list[dict], fmu_files: dict, workers=None, scheduler=None,
 
 def _local(jobs: list[dict], workers):
     from ..sweeps.pool import JobFailed, run_jobs
-    from ..sweeps.sweep import make_row, run_point
+    from ..sweeps.points import make_row, run_point
 
     for i, result in run_jobs(run_point, jobs, workers):
         yield i, make_row(jobs[i], {}, "failed", str(result), None) if isinstance(result, JobFailed) else result

@@ -120,7 +120,7 @@ def simulate(path, overrides=(), stop_time=None, rtol=RTOL, record_every=1):
     """Run a scenarios/paper EMA case monolithically; returns (t, {name: array}) on the controller's
     sample grid (every `record_every` samples).  Master inputs: ema.position_command and
     linkage.load_torque as in the scenario."""
-    from ..cosim.scenario import load
+    from ..cosim.scenario_files import load
 
     sc = load(path, overrides, stop_time)
     if set(sc.fmus) != {"ema", "linkage"}:

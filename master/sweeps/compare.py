@@ -103,7 +103,7 @@ def _read_json(path: Path) -> dict:
 
 
 def _csv_value(text: str):
-    from ..cosim.scenario import parse_value
+    from ..cosim.overrides import parse_value
 
     return None if text == "" else parse_value(text)
 

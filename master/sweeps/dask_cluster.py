@@ -74,7 +74,7 @@ def _last_line(log) -> str:
 
 def run_point_remote(job: dict, fmus: list) -> tuple[dict, dict]:
     """On a Dask worker: run one point in the point process; return its summary row and files."""
-    from .sweep import make_row
+    from .points import make_row
 
     job = copy.deepcopy(job)
     for inst, sha256, filename, blob in fmus:
@@ -130,7 +130,7 @@ def run_dask(address: str, jobs: list[dict], fmu_files: dict):
 def _results(client, jobs: list[dict], fmu_files: dict):
     from distributed import as_completed
 
-    from .sweep import make_row
+    from .points import make_row
 
     with client:
         # on every worker: a copy held by one worker only dies with it, and every point with the copy
@@ -167,7 +167,7 @@ def _serve() -> None:
     os.dup2(2, 1)  # whatever an FMU prints goes to stderr, not into the replies
     code = 0
     try:
-        from .sweep import run_point
+        from .points import run_point
 
         for line in sys.stdin:
             reply.write(json.dumps(run_point(json.loads(line))) + "\n")

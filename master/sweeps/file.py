@@ -32,7 +32,9 @@ from pathlib import Path
 from ..cosim.errors import InputError
 from .metrics import REDUCTIONS
 from .uncertain import parse as parse_uncertain
-from ..cosim.scenario import EXPERIMENT_KEYS, apply_override, check, close, key_path, load_raw, split_override_key
+from ..cosim.overrides import apply_override, split_override_key
+from ..cosim.scenario import EXPERIMENT_KEYS, check, close, key_path
+from ..cosim.scenario_files import load_raw
 
 SWEEP_KEYS = {"mode", "parameters", "metrics"}
 MODES = ("grid", "zip")

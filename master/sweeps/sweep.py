@@ -25,7 +25,8 @@ import sys
 import time
 from pathlib import Path
 
-from ..cosim.errors import FlapcosimError, InputError, one_line
+from ..cosim.errors import InputError, one_line
+from .points import make_jobs, make_row, reused_row, run_point
 
 
 def add_arguments(p) -> None:
@@ -36,81 +37,6 @@ def add_arguments(p) -> None:
     p.add_argument("--resume", action="store_true", help="skip points already done with the same resolved scenario")
     p.add_argument("--plot", action="store_true", help="plot each metric against the parameters (DIR/plots)")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
-
-
-# -- one point: runs in a worker process (a forked local worker, or a child of a Dask worker) ----------
-
-def compute_metrics(metric_specs, columns: list[str], data) -> tuple[dict, str]:
-    """Each metric of a recorded run; the first metric that cannot be computed gives the error message."""
-    from .file import parse_metric
-
-    values = {}
-    for name, expression in metric_specs:
-        m = parse_metric(name, expression, f"sweep.metrics.{name}")
-        try:
-            values[name] = m(columns, data)
-        except ValueError as e:  # e.g. an empty window: the point fails, the sweep goes on
-            return values, f"metric {name}: {e}"
-    return values, ""
-
-
-def run_point(job: dict) -> dict:
-    """Run one point into job["out"] and return its summary row."""
-    from ..cosim.results import RunResult, write
-    from ..cosim.runner import run_scenario
-    from ..cosim.scenario import check
-
-    sc = check(job["data"], Path(job["file"]))
-    t0 = time.perf_counter()
-    try:
-        res = run_scenario(sc)
-    except FlapcosimError as e:  # a value the FMU rejects when it is set: this point fails, the others go on
-        res = RunResult(sc.name, ["time"], status="failed", message=str(e), wall_time=time.perf_counter() - t0)
-        res.info["scenario"] = sc.resolved
-    values, message = {}, res.message
-    if res.ok:
-        values, message = compute_metrics(job["metrics"], res.columns, res.data)
-    status = "interrupted" if res.status == "interrupted" else "ok" if res.ok and not message else "failed"
-    res.info["sweep_point"] = {"id": job["id"], "parameters": job["params"], "hash": job["hash"],
-                               "metrics": values}
-    write(res, Path(job["out"]))
-    return make_row(job, values, status, message, res.wall_time)
-
-
-def make_row(job: dict, values: dict, status: str, message: str, wall: float | None) -> dict:
-    return {"id": job["id"], **job["params"], **values, "status": status, "message": message,
-            "wall_time_s": wall}
-
-
-def make_jobs(sweep, out: Path) -> list[dict]:
-    metric_specs = [(m.name, m.expression) for m in sweep.metrics]
-    return [{"id": p.id, "file": str(sweep.file), "data": p.data, "params": p.params, "hash": p.hash,
-             "metrics": metric_specs, "out": str(out / "points" / p.id)} for p in sweep.points]
-
-
-# -- resume -----------------------------------------------------------------------------------------------
-
-def read_timeseries(path: Path):
-    import numpy as np
-
-    with open(path) as f:
-        columns = f.readline().strip().split(",")
-    return columns, np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-
-
-def reused_row(job: dict) -> dict | None:
-    """The row of a point already done with the same hash, its metrics recomputed from its time series."""
-    pdir = Path(job["out"])
-    try:
-        meta = json.loads((pdir / "run.json").read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
-        return None
-    if meta.get("status") not in ("ok", "terminated") or (meta.get("sweep_point") or {}).get("hash") != job["hash"]:
-        return None
-    if not (pdir / "timeseries.csv").is_file():
-        return None
-    values, message = compute_metrics(job["metrics"], *read_timeseries(pdir / "timeseries.csv"))
-    return make_row(job, values, "failed" if message else "ok", message, meta.get("wall_time_s"))
 
 
 # -- the summary ----------------------------------------------------------------------------------------

@@ -28,7 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cosim.errors import InputError
-from ..cosim.scenario import close, key_path, split_override_key
+from ..cosim.overrides import split_override_key
+from ..cosim.scenario import close, key_path
 
 DISTRIBUTIONS = {  # name -> (required fields, optional fields)
     "uniform": (("low", "high"), ()),

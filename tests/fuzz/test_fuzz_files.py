@@ -168,7 +168,7 @@ def assert_clean(code: int, err: str, what: str):
 
 def small_enough(path: Path, limit=100) -> bool:
     """Whether `run` on it is quick: at most `limit` macro steps (the mutations make some runs endless)."""
-    from flapcosim.cosim.scenario import load
+    from flapcosim.cosim.scenario_files import load
 
     try:
         return load(path).experiment.n_steps <= limit

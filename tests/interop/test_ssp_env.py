@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from flapcosim.cosim.errors import InputError
-from flapcosim.cosim.scenario import load
+from flapcosim.cosim.scenario_files import load
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = ROOT / "scenarios" / "system" / "flap_jacobi.toml"

@@ -18,7 +18,7 @@ import pytest
 
 from flapcosim.cosim.errors import InputError
 from flapcosim.cosim.runner import run_scenario
-from flapcosim.cosim.scenario import load
+from flapcosim.cosim.scenario_files import load
 
 NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
       'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '

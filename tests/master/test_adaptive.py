@@ -10,7 +10,7 @@ import pytest
 
 from flapcosim.demo.oscillator import monolithic
 from flapcosim.cosim.runner import run_scenario
-from flapcosim.cosim.scenario import load
+from flapcosim.cosim.scenario_files import load
 
 K = 4 * math.pi**2
 SYSTEM = """

@@ -6,7 +6,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from flapcosim.cosim.runner import run_scenario
-from flapcosim.cosim.scenario import load
+from flapcosim.cosim.scenario_files import load
 
 
 def test_lag_alone_follows_its_exact_step_response(tmp_path, lag_fmu):

@@ -32,7 +32,7 @@ def test_check_prints_steps_rows_and_csv_size(capsys, oscillator):
 def test_csv_estimate_is_close_to_the_real_file(tmp_path, capsys, oscillator):
     assert main(["run", str(DEMO), "--out", str(tmp_path), "--quiet"]) == 0
     size = (tmp_path / "timeseries.csv").stat().st_size
-    from flapcosim.cosim.scenario import load
+    from flapcosim.cosim.scenario_files import load
     from flapcosim.cosim.system import describe
 
     e = budget.estimate(describe(load(DEMO)))

@@ -9,7 +9,7 @@ from fmpy.util import read_csv
 
 from flapcosim.cli import main
 from flapcosim.cosim.runner import run_scenario
-from flapcosim.cosim.scenario import load
+from flapcosim.cosim.scenario_files import load
 
 DEMO = """
 name = "adaptive"

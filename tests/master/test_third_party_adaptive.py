@@ -7,7 +7,7 @@ import pytest
 from scipy.linalg import expm
 
 from flapcosim.cosim.runner import run_scenario
-from flapcosim.cosim.scenario import load
+from flapcosim.cosim.scenario_files import load
 
 LAG = '''
 import math

@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 from flapcosim.cosim.runner import run_scenario
-from flapcosim.cosim.scenario import load
+from flapcosim.cosim.scenario_files import load
 
 
 def test_the_input_gets_factor_times_the_output_plus_offset(tmp_path, lag_fmu, oscillator):

@@ -10,7 +10,7 @@ from flapcosim.linkage.geometry import make_geometry, shaft_angle_from_rod
 from flapcosim.linkage.parameters import resolve
 from flapcosim.paper.cases import case_path
 from flapcosim.cosim.runner import run_file
-from flapcosim.cosim.scenario import load
+from flapcosim.cosim.scenario_files import load
 
 
 def test_the_swap_is_a_scenario_without_the_ema():

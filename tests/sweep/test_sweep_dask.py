@@ -68,7 +68,7 @@ def test_a_point_process_that_dies_fails_only_its_point(tmp_path, demo_fmus):
     from pathlib import Path
 
     from flapcosim.sweeps import dask_cluster as sweep_dask
-    from flapcosim.sweeps.sweep import make_jobs
+    from flapcosim.sweeps.points import make_jobs
     from flapcosim.sweeps.file import load_sweep
 
     sw = load_sweep(demo_sweep(tmp_path / "long.toml", '[sweep.parameters]\n"experiment.stop" = [300.0, 0.5]\n'))
