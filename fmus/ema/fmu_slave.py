@@ -5,13 +5,13 @@ flap_ema.parameters is an FMI parameter with its unit; `inverter.model` (Integer
 average-value (0) or switching (1) inverter.
 """
 
-import functools
 import math
 import pickle
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
+from flap_ema.guards import Guarded, never_raise, step_problem
 from flap_ema.kernel import K_SUBSTEPS, Y_NAMES
 from flap_ema.model import EmaModel
 from flap_ema.parameters import PARAMETERS
@@ -46,27 +46,7 @@ SAMPLED_INPUTS = ("position_command", "rod_position")
 NOMINALS = {"nut_velocity": 0.1, "nut_position": 0.01}
 
 
-MAX_STEP = 1e3  # s
-
-
-def step_problem(phase: str, t: float, h: float, t_stop: float, inputs: dict) -> str | None:
-    """Why fmi2DoStep(t, h) cannot be done, or None."""
-    if phase != "stepping":
-        return f"the FMU is in its {phase} state (fmi2DoStep needs fmi2ExitInitializationMode, and not fmi2Terminate)"
-    if not (math.isfinite(h) and h > 0):
-        return f"step size {h!r} s: must be positive and finite"
-    if h > MAX_STEP:
-        return f"step size {h!r} s: longer than {MAX_STEP:g} s (the model steps in microseconds: it would not return)"
-    if not math.isfinite(t):
-        return f"communication point {t!r} s is not finite"
-    if t + h > t_stop + 1e-9 * max(1.0, abs(t_stop)):
-        return f"the step ends at {t + h!r} s, after the stop time {t_stop!r} s"
-    if not all(map(math.isfinite, inputs.values())):
-        return f"input(s) not finite: {', '.join(n for n, v in inputs.items() if not math.isfinite(v))}"
-    return None
-
-
-class EMA(Fmi2Slave):
+class EMA(Guarded, Fmi2Slave):
     author = "flapcosim"
     description = "Direct-drive EMA: PMSM (id=0), position/speed/current cascade, SVPWM inverter, roller screw, anchorage"
 
@@ -123,18 +103,6 @@ class EMA(Fmi2Slave):
         if self._settable("inverter.model", parameter=True):
             self.model.inverter_model = int(value)
 
-    def _settable(self, name, parameter=False) -> bool:
-        """Whether `name` may be set now; if not, the value is ignored and the reason logged (a setter
-        never raises: see the end of this file)."""
-        if self.phase == "terminated":
-            why = "after fmi2Terminate"
-        elif parameter and self.phase == "stepping":
-            why = "after initialisation: it is a fixed parameter"
-        else:
-            return True
-        self.log(f"fmi2Set: {name} cannot be set {why} (value ignored)", Fmi2Status.error)
-        return False
-
     def _input_getter(self, name):
         return lambda: self.inputs[name]
 
@@ -173,14 +141,6 @@ class EMA(Fmi2Slave):
             return
         self.t0 = float(start_time)
         self.t_stop = math.inf if stop_time is None else float(stop_time)
-
-    def _out_of_order(self, function, phases) -> bool:
-        """A life-cycle call in a state that does not allow it: logged and ignored (raising gives
-        fmi2Fatal, and exceptions are what pythonfmu handles worst: see the end of this file)."""
-        if self.phase in phases:
-            return False
-        self.log(f"{function} ignored: not allowed in the {self.phase} state", Fmi2Status.error)
-        return True
 
     def _initialize(self):
         # the range checks of flap_ema.parameters let a NaN through (every comparison is false)
@@ -235,24 +195,5 @@ class EMA(Fmi2Slave):
         return pickle.loads(state)
 
 
-# pythonfmu 0.7.0 crashes the host after a few exceptions from a slave's setters (found by
-# tests/fuzz/test_fuzz_fmi.py: five refused fmi2SetReal calls, then a segfault at the next
-# fmi2Instantiate; sys.getrefcount shows the slave and its class losing a reference per exception).
-# So the setters and do_step never raise: what they refuse is a logged error (a set is then
-# ignored, as pythonfmu has no fmi2Error; a step is fmi2Discard).
-REFUSING = ("do_step", "set_integer", "set_real", "set_boolean", "set_string")
-
-
-def _refusing(method):
-    @functools.wraps(method)
-    def call(self, *args):
-        try:
-            return method(self, *args)
-        except Exception as e:
-            self.log(f"{method.__name__} refused: {type(e).__name__}: {e}", Fmi2Status.error)
-            return False
-    return call
-
-
-for _name in REFUSING:
-    setattr(EMA, _name, _refusing(getattr(EMA, _name)))
+# the setters and do_step never raise (guards.py says why)
+never_raise(EMA)

@@ -1,12 +1,12 @@
 """Linkage: pythonfmu adapter of the planar flap linkage (flap_linkage package inside the FMU)."""
 
-import functools
 import math
 import pickle
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
+from flap_linkage.guards import Guarded, never_raise, step_problem
 from flap_linkage.integrator import ST_EVALS, ST_ONSETS, ST_REJECTS, ST_STEPS, ST_STIFF_STEPS
 from flap_linkage.model import OUTPUT_NAMES, LinkageModel
 from flap_linkage.parameters import TABLE
@@ -41,27 +41,7 @@ _OUTPUT_DESCRIPTIONS = {
 }
 
 
-MAX_STEP = 1e3  # s
-
-
-def step_problem(phase: str, t: float, h: float, t_stop: float, inputs: dict) -> str | None:
-    """Why fmi2DoStep(t, h) cannot be done, or None (the EMA adapter has the same checks)."""
-    if phase != "stepping":
-        return f"the FMU is in its {phase} state (fmi2DoStep needs fmi2ExitInitializationMode, and not fmi2Terminate)"
-    if not (math.isfinite(h) and h > 0):
-        return f"step size {h!r} s: must be positive and finite"
-    if h > MAX_STEP:
-        return f"step size {h!r} s: longer than {MAX_STEP:g} s (the model steps in microseconds: it would not return)"
-    if not math.isfinite(t):
-        return f"communication point {t!r} s is not finite"
-    if t + h > t_stop + 1e-9 * max(1.0, abs(t_stop)):
-        return f"the step ends at {t + h!r} s, after the stop time {t_stop!r} s"
-    if not all(map(math.isfinite, inputs.values())):
-        return f"input(s) not finite: {', '.join(n for n, v in inputs.items() if not math.isfinite(v))}"
-    return None
-
-
-class Linkage(Fmi2Slave):
+class Linkage(Guarded, Fmi2Slave):
     description = "Planar flap linkage with four revolute clearance joints and a flexible auxiliary rod ([A24])"
 
     def __init__(self, **kwargs):
@@ -71,7 +51,7 @@ class Linkage(Fmi2Slave):
         self._model = None  # built from _par on first use, rebuilt after a parameter changes
         self._t_stop = math.inf
         # FMI 2.0 CS state, for refusing calls out of order: instantiated, initialization, stepping, terminated
-        self._phase = "instantiated"
+        self.phase = "instantiated"
         # pythonfmu 0.7.0 drops one reference too many to log_queue when a slave
         # raises; the list is then freed under the slave and the host's garbage
         # collector crashes.  Spare references keep it alive.
@@ -124,18 +104,6 @@ class Linkage(Fmi2Slave):
     def _stat_getter(self, index):
         return lambda: int(self._model.stats[index]) if self._model is not None else 0
 
-    def _settable(self, name, parameter=False) -> bool:
-        """Whether `name` may be set now; if not, the value is ignored and the reason logged (a setter
-        never raises: see the end of this file)."""
-        if self._phase == "terminated":
-            why = "after fmi2Terminate"
-        elif parameter and self._phase == "stepping":
-            why = "after initialisation: it is a fixed parameter"
-        else:
-            return True
-        self.log(f"fmi2Set: {name} cannot be set {why} (value ignored)", Fmi2Status.error)
-        return False
-
     def _in_getter(self, name):
         return lambda: self._u[name]
 
@@ -184,29 +152,21 @@ class Linkage(Fmi2Slave):
         if not self._out_of_order("fmi2SetupExperiment", ("instantiated",)):
             self._t_stop = math.inf if stop_time is None else float(stop_time)
 
-    def _out_of_order(self, function, phases) -> bool:
-        """A life-cycle call in a state that does not allow it: logged and ignored (raising gives
-        fmi2Fatal, and exceptions are what pythonfmu handles worst: see the end of this file)."""
-        if self._phase in phases:
-            return False
-        self.log(f"{function} ignored: not allowed in the {self._phase} state", Fmi2Status.error)
-        return True
-
     def enter_initialization_mode(self):
         if not self._out_of_order("fmi2EnterInitializationMode", ("instantiated",)):
-            self._phase = "initialization"
+            self.phase = "initialization"
 
     def exit_initialization_mode(self):
         if self._out_of_order("fmi2ExitInitializationMode", ("initialization",)):
             return
         self._ensure_model()
-        self._phase = "stepping"
+        self.phase = "stepping"
 
     def terminate(self):
-        self._phase = "terminated"
+        self.phase = "terminated"
 
     def do_step(self, current_time, step_size):
-        why = step_problem(self._phase, current_time, step_size, self._t_stop, self._u)
+        why = step_problem(self.phase, current_time, step_size, self._t_stop, self._u)
         if why:  # fmi2Discard with the reason, instead of stepping a model that is not set up
             self.log(f"fmi2DoStep refused: {why}", Fmi2Status.discard)
             return False
@@ -237,24 +197,5 @@ class Linkage(Fmi2Slave):
         return pickle.loads(state)
 
 
-# pythonfmu 0.7.0 crashes the host after a few exceptions from a slave's setters (found by
-# tests/fuzz/test_fuzz_fmi.py: five refused fmi2SetReal calls, then a segfault at the next
-# fmi2Instantiate; sys.getrefcount shows the slave and its class losing a reference per exception).
-# So the setters and do_step never raise: what they refuse is a logged error (a set is then
-# ignored, as pythonfmu has no fmi2Error; a step is fmi2Discard).
-REFUSING = ("do_step", "set_integer", "set_real", "set_boolean", "set_string")
-
-
-def _refusing(method):
-    @functools.wraps(method)
-    def call(self, *args):
-        try:
-            return method(self, *args)
-        except Exception as e:
-            self.log(f"{method.__name__} refused: {type(e).__name__}: {e}", Fmi2Status.error)
-            return False
-    return call
-
-
-for _name in REFUSING:
-    setattr(Linkage, _name, _refusing(getattr(Linkage, _name)))
+# the setters and do_step never raise (guards.py says why)
+never_raise(Linkage)

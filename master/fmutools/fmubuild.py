@@ -15,7 +15,8 @@ validate` reports no problem and a master can check units and feed-through.
 Sampled inputs carry a tool annotation, `<Tool name="flapcosim"><SampledInput/>`,
 which FMI 2.0 allows on any ScalarVariable and other tools ignore.  Every package
 also gets `numba_cache.py` (fmu_numba_cache.py), installed by its `__init__`, so
-that its compiled kernels are cached outside the folder the FMU is extracted to.
+that its compiled kernels are cached outside the folder the FMU is extracted to, and
+`guards.py` (fmu_guards.py), the slaves' checks of refused calls.
 
 The pythonfmu build itself runs in a child process: it imports the slave and its
 package, and those imports must not linger in a process that may later load the
@@ -78,6 +79,8 @@ def _stage(source_dir: Path, slave_file: str, package_name: str, stage: Path) ->
         init.write_text("")
     # compiled kernels cached outside the extraction folder, which other masters make anew each run
     shutil.copy2(Path(__file__).with_name("fmu_numba_cache.py"), pkg / "numba_cache.py")
+    # the slaves' reliability guards, one copy per FMU: an FMU imports nothing from outside itself
+    shutil.copy2(Path(__file__).with_name("fmu_guards.py"), pkg / "guards.py")
     with open(init, "a") as f:
         f.write("\n\n# added by flapcosim.fmutools.fmubuild: numba's cache survives a new extraction\n"
                 "from . import numba_cache as _numba_cache\n\n_numba_cache.install(__name__, __path__[0])\n")

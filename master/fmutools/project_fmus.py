@@ -37,6 +37,7 @@ class ProjectFMU:
         files = sorted(self.source_dir.glob("*.py")) + [
             HERE / "fmubuild.py",
             HERE / "fmu_numba_cache.py",
+            HERE / "fmu_guards.py",
             HERE / "units.py",
         ]
         for f in files:

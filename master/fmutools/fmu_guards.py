@@ -1,0 +1,84 @@
+"""Reliability guards of the project's pythonfmu slaves: refused calls are logged, never raised.
+
+fmubuild ships this file into every FMU package as `guards.py` (as fmu_numba_cache.py is shipped
+as `numba_cache.py`), so that each FMU stays self-contained; the EMA and linkage adapters import
+it from their package (`from flap_ema.guards import ...`).  A slave class takes `Guarded` as a
+mixin, keeps its FMI life-cycle state in `self.phase` ("instantiated", "initialization",
+"stepping", "terminated") and is wrapped by `never_raise` after its definition.
+"""
+
+import functools
+import math
+
+from pythonfmu.enums import Fmi2Status
+
+MAX_STEP = 1e3  # s
+
+
+def step_problem(phase: str, t: float, h: float, t_stop: float, inputs: dict) -> str | None:
+    """Why fmi2DoStep(t, h) cannot be done, or None."""
+    if phase != "stepping":
+        return f"the FMU is in its {phase} state (fmi2DoStep needs fmi2ExitInitializationMode, and not fmi2Terminate)"
+    if not (math.isfinite(h) and h > 0):
+        return f"step size {h!r} s: must be positive and finite"
+    if h > MAX_STEP:
+        return f"step size {h!r} s: longer than {MAX_STEP:g} s (the model steps in microseconds: it would not return)"
+    if not math.isfinite(t):
+        return f"communication point {t!r} s is not finite"
+    if t + h > t_stop + 1e-9 * max(1.0, abs(t_stop)):
+        return f"the step ends at {t + h!r} s, after the stop time {t_stop!r} s"
+    if not all(map(math.isfinite, inputs.values())):
+        return f"input(s) not finite: {', '.join(n for n, v in inputs.items() if not math.isfinite(v))}"
+    return None
+
+
+class Guarded:
+    """Checks of a pythonfmu slave's setters and life-cycle calls against its `phase`."""
+
+    phase: str
+
+    def _settable(self, name, parameter=False) -> bool:
+        """Whether `name` may be set now; if not, the value is ignored and the reason logged (a setter
+        never raises: see `never_raise`)."""
+        if self.phase == "terminated":
+            why = "after fmi2Terminate"
+        elif parameter and self.phase == "stepping":
+            why = "after initialisation: it is a fixed parameter"
+        else:
+            return True
+        self.log(f"fmi2Set: {name} cannot be set {why} (value ignored)", Fmi2Status.error)
+        return False
+
+    def _out_of_order(self, function, phases) -> bool:
+        """A life-cycle call in a state that does not allow it: logged and ignored (raising gives
+        fmi2Fatal, and exceptions are what pythonfmu handles worst: see `never_raise`)."""
+        if self.phase in phases:
+            return False
+        self.log(f"{function} ignored: not allowed in the {self.phase} state", Fmi2Status.error)
+        return True
+
+
+# pythonfmu 0.7.0 crashes the host after a few exceptions from a slave's setters (found by
+# tests/fuzz/test_fuzz_fmi.py: five refused fmi2SetReal calls, then a segfault at the next
+# fmi2Instantiate; sys.getrefcount shows the slave and its class losing a reference per exception).
+# So the setters and do_step never raise: what they refuse is a logged error (a set is then
+# ignored, as pythonfmu has no fmi2Error; a step is fmi2Discard).
+REFUSING = ("do_step", "set_integer", "set_real", "set_boolean", "set_string")
+
+
+def _refusing(method):
+    @functools.wraps(method)
+    def call(self, *args):
+        try:
+            return method(self, *args)
+        except Exception as e:
+            self.log(f"{method.__name__} refused: {type(e).__name__}: {e}", Fmi2Status.error)
+            return False
+    return call
+
+
+def never_raise(cls):
+    """Wrap the REFUSING methods of the slave class `cls`; returns `cls`."""
+    for name in REFUSING:
+        setattr(cls, name, _refusing(getattr(cls, name)))
+    return cls
