@@ -5,18 +5,15 @@
 SPEC as for run_libcosim.py ({"step", "steps", "fmus", "connections", "initial", "record"}, or
 "ssp" with "instances").  Initial values go in as a named parameter set, which Ecos applies during
 initialisation (unnamed sets are silently ignored).  One row per step, read after the step.
-Ends with os._exit: teardown of the native libraries can crash after the work is done.
+The process frame (and its os._exit) is third_party_child.py's.
 """
 
-import json
-import os
-import sys
+from third_party_child import main, record
 
 
-def main(spec_file, out_file):
+def run(spec: dict) -> dict:
     from ecospy import EcosSimulation, EcosSimulationStructure
 
-    spec = json.load(open(spec_file))
     h = spec["step"]
     ident = lambda name: "::".join(name.split(".", 1))  # noqa: E731 - ecos names "instance::variable"
     if "ssp" in spec:
@@ -35,23 +32,8 @@ def main(spec_file, out_file):
         sim = EcosSimulation(step_size=h, structure=ss)
     if not sim.init(0.0, parameter_set):
         raise RuntimeError("ecos: init failed")
-    out = {"time": []}
-    out.update({name: [] for name in spec["record"]})
-    for _ in range(spec["steps"]):
-        out["time"].append(sim.step(1))
-        for name in spec["record"]:
-            out[name].append(sim.get_real(ident(name)))
-    with open(out_file, "w") as f:
-        json.dump(out, f)
+    return record(spec, lambda n: sim.step(1), lambda name: sim.get_real(ident(name)))
 
 
 if __name__ == "__main__":
-    code = 0
-    try:
-        main(sys.argv[1], sys.argv[2])
-    except Exception as e:  # report, then leave without teardown
-        print(f"run_ecos: {type(e).__name__}: {e}", file=sys.stderr)
-        code = 1
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
+    main("run_ecos", run)

@@ -6,21 +6,18 @@ SPEC: {"step": s, "steps": n, "fmus": {instance: path}, "connections": [["a.x", 
 "initial": {"inst.var": value}, "record": ["inst.var", ...]}, or {"ssp": path, "step": ..., ...}
 to load an SSP package with `CosimExecution.from_ssp_file` instead.  OUT: {"time": [...], "inst.var": [...]},
 one row per step after the step (libcosim's last-value observer; outputs only: it reports inputs one
-exchange late).  libcosim logs to stdout, so the results go to a file; the process ends with os._exit
-because libcosim's and pythonfmu's teardown can crash after the work is done.
+exchange late).  libcosim logs to stdout, so the results go to a file.  The process frame (and its
+os._exit) is third_party_child.py's.
 """
 
-import json
-import os
-import sys
+from third_party_child import main, record
 
 
-def main(spec_file, out_file):
+def run(spec: dict) -> dict:
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimSlave import CosimLocalSlave
 
-    spec = json.load(open(spec_file))
     if "ssp" in spec:
         ex = CosimExecution.from_ssp_file(ssp_path=spec["ssp"])
     else:
@@ -47,26 +44,18 @@ def main(spec_file, out_file):
             raise RuntimeError(f"libcosim: cannot connect {src} -> {dst}")
     obs = CosimObserver.create_last_value()
     ex.add_observer(obs)
-    out = {"time": []}
-    out.update({name: [] for name in spec["record"]})
-    for n in range(spec["steps"]):
+
+    def step(n):
         if not ex.step():
             raise RuntimeError(f"libcosim: step {n} failed")
-        out["time"].append((n + 1) * spec["step"])
-        for name in spec["record"]:
-            i, vr = ref(name)
-            out[name].append(obs.last_real_values(i, [vr])[0])
-    with open(out_file, "w") as f:
-        json.dump(out, f)
+        return (n + 1) * spec["step"]
+
+    def read(name):
+        i, vr = ref(name)
+        return obs.last_real_values(i, [vr])[0]
+
+    return record(spec, step, read)
 
 
 if __name__ == "__main__":
-    code = 0
-    try:
-        main(sys.argv[1], sys.argv[2])
-    except Exception as e:  # report, then leave without teardown
-        print(f"run_libcosim: {type(e).__name__}: {e}", file=sys.stderr)
-        code = 1
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
+    main("run_libcosim", run)
