@@ -8,11 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from flapcosim.demo.oscillator import monolithic
 from flapcosim.cosim.runner import run_scenario
 from flapcosim.cosim.scenario_files import load
+from two_mass_helpers import TWO_MASS, relative_error
 
-K = 4 * math.pi**2
 SYSTEM = """
 name = "two_mass"
 [experiment]
@@ -22,22 +21,7 @@ algorithm = "jacobi"
 extrapolation = 1
 output_interval = 0.02
 step_control = "adaptive"
-[fmus.mass]
-fmu = "OscillatorMass"
-[fmus.mass.parameters]
-x0 = 1.0
-[fmus.coupling]
-fmu = "OscillatorCoupling"
-[[connections]]
-from = "mass.x"
-to = "coupling.x1"
-[[connections]]
-from = "mass.v"
-to = "coupling.v1"
-[[connections]]
-from = "coupling.force"
-to = "mass.force"
-"""
+""" + TWO_MASS
 
 
 @pytest.fixture
@@ -52,12 +36,6 @@ def run(path, **keys):
                           + [(f"coupling.{k}", v) for k, v in keys.items() if k in ("kc", "dc")]))
     assert r.ok, r.message
     return r
-
-
-def relative_error(r, kc=10.0, dc=0.5):
-    exact = monolithic(r["time"], [1, 0, 0, 0], 1, K, 0, 1, K, 0, kc, dc)
-    err = max(np.max(np.abs(r["mass.x"] - exact[:, 0])), np.max(np.abs(r["coupling.x"] - exact[:, 2])))
-    return err / np.max(np.abs(exact[:, [0, 2]]))
 
 
 @pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])

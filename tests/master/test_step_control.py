@@ -10,6 +10,7 @@ from fmpy.util import read_csv
 from flapcosim.cli import main
 from flapcosim.cosim.runner import run_scenario
 from flapcosim.cosim.scenario_files import load
+from two_mass_helpers import TWO_MASS
 
 DEMO = """
 name = "adaptive"
@@ -20,22 +21,7 @@ algorithm = "jacobi"
 extrapolation = 1
 output_interval = 0.01
 step_control = "adaptive"
-[fmus.mass]
-fmu = "OscillatorMass"
-[fmus.mass.parameters]
-x0 = 1.0
-[fmus.coupling]
-fmu = "OscillatorCoupling"
-[[connections]]
-from = "mass.x"
-to = "coupling.x1"
-[[connections]]
-from = "mass.v"
-to = "coupling.v1"
-[[connections]]
-from = "coupling.force"
-to = "mass.force"
-"""
+""" + TWO_MASS
 
 
 def run_cli(capsys, *args):

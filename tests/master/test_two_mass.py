@@ -7,14 +7,12 @@ extrapolation to the step's midpoint, for Jacobi and Gauss-Seidel.
 
 import math
 
-import numpy as np
 import pytest
 
-from flapcosim.demo.oscillator import monolithic
 from flapcosim.cosim.runner import run_scenario
 from flapcosim.cosim.scenario_files import load
+from two_mass_helpers import TWO_MASS, relative_error as error_of
 
-K = 4 * math.pi**2
 SYSTEM = """
 name = "two_mass"
 [experiment]
@@ -23,30 +21,13 @@ step = 1e-3
 algorithm = "{algorithm}"
 extrapolation = {extrapolation}
 output_interval = 0.02
-[fmus.mass]
-fmu = "OscillatorMass"
-[fmus.mass.parameters]
-x0 = 1.0
-[fmus.coupling]
-fmu = "OscillatorCoupling"
-[[connections]]
-from = "mass.x"
-to = "coupling.x1"
-[[connections]]
-from = "mass.v"
-to = "coupling.v1"
-[[connections]]
-from = "coupling.force"
-to = "mass.force"
-"""
+""" + TWO_MASS
 
 
 def relative_error(path, step):
     r = run_scenario(load(path, [("experiment.step", step)]))
     assert r.ok, r.message
-    exact = monolithic(r["time"], [1, 0, 0, 0], 1, K, 0, 1, K, 0, 10, 0.5)
-    err = max(np.max(np.abs(r["mass.x"] - exact[:, 0])), np.max(np.abs(r["coupling.x"] - exact[:, 2])))
-    return err / np.max(np.abs(exact[:, [0, 2]]))
+    return error_of(r)
 
 
 @pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
