@@ -80,7 +80,9 @@ STIFF_FRACTION = 0.2
 
 
 # --- step control shared with the monolithic reference (flapcosim.paper.monolithic), which runs the
-# same loop on a larger state: the RK stages need the right-hand side, these parts do not ---
+# DP5 loop on a larger state.  The RK stages stay in each loop: they call the right-hand side, and a
+# jitted loop taking it as an argument misses numba's cache in every new process (numba 0.68 keys
+# the cache on the function object), while the FMU's start-up needs that cache ---
 
 @njit(cache=True)
 def error_norm(h, k1, k3, k4, k5, k6, k7, y, ynew, atol, rtol):

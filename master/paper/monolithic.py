@@ -49,9 +49,11 @@ def _rhs(z, ud, uq, u_load, p, G, cb, om, sl, flags, vd0, aux):
 def _advance(t, t_end, z, h, flags, vd0, ud, uq, u_load, p, G, cb, om, sl, atol, rtol, hmax, aux):
     """integrator.advance on the joint state z = [x_ema, y_linkage]; onset location on the joints.
 
-    The Dormand-Prince loop is integrator.advance's with _rhs for evaluate: numba does not cache a
-    function that takes another jitted function as an argument, and the FMU's start-up needs that
-    cache, so only the step control (error_norm, onset_step, latch_contacts, next_step) is shared.
+    The Dormand-Prince loop is integrator.advance's (without its Rosenbrock mode) with _rhs for
+    evaluate.  One loop cannot serve both: a jitted function that takes the right-hand side as an
+    argument misses numba's cache in every new process (numba 0.68 keys it on the function object),
+    and the FMU's start-up needs that cache; the linkage FMU must also stay self-contained.  So the
+    step control (error_norm, onset_step, latch_contacts, next_step) is what is shared.
     """
     N = z.shape[0]
     aux_new = np.zeros(AUX_SIZE)
