@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 
+# the linkage's table (fmus/linkage/parameters.py) has the same shape: each physics package is zipped
+# into its FMU on its own and imported as a plain package by the master, so they do not share the class
 @dataclass(frozen=True)
 class Parameter:
     name: str

@@ -12,6 +12,8 @@ import math
 from dataclasses import dataclass
 
 
+# the EMA's table (fmus/ema/parameters.py) has the same shape: each physics package is zipped into
+# its FMU on its own and imported as a plain package by the master, so they do not share the class
 @dataclass(frozen=True)
 class Param:
     name: str
@@ -54,14 +56,11 @@ TABLE: tuple[Param, ...] = (
     _P("joint2.clearance", 3.85e-5, "m", "radial clearance of J2 (aux lever - aux rod); 0 = ideal", "DER ([A24] Table 2, the validation rig; the studies of 5.x use 1e-4)"),
     _P("joint3.clearance", 3.75e-5, "m", "radial clearance of J3 (aux lever - BH2); 0 = ideal", "DER ([A24] Table 2, the validation rig; the studies of 5.x use 1e-4)"),
     _P("joint4.clearance", 3.85e-5, "m", "radial clearance of J4 (aux rod - lever arm); 0 = ideal", "DER ([A24] Table 2, the validation rig; the studies of 5.x use 1e-4)"),
-    _P("joint1.initial_eccentricity", 0.0, "1", "initial journal offset in J1 as a fraction of its clearance (0 = centred, 1 = touching)", "ASSUMED* (initial condition; an ensemble varies it)"),
-    _P("joint1.initial_direction", 0.0, "rad", "direction of the initial journal offset in J1 (journal - bearing), from +x counter-clockwise", "ASSUMED* (initial condition)"),
-    _P("joint2.initial_eccentricity", 0.0, "1", "initial journal offset in J2 as a fraction of its clearance (0 = centred, 1 = touching)", "ASSUMED* (initial condition; an ensemble varies it)"),
-    _P("joint2.initial_direction", 0.0, "rad", "direction of the initial journal offset in J2 (journal - bearing), from +x counter-clockwise", "ASSUMED* (initial condition)"),
-    _P("joint3.initial_eccentricity", 0.0, "1", "initial journal offset in J3 as a fraction of its clearance (0 = centred, 1 = touching)", "ASSUMED* (initial condition; an ensemble varies it)"),
-    _P("joint3.initial_direction", 0.0, "rad", "direction of the initial journal offset in J3 (journal - bearing), from +x counter-clockwise", "ASSUMED* (initial condition)"),
-    _P("joint4.initial_eccentricity", 0.0, "1", "initial journal offset in J4 as a fraction of its clearance (0 = centred, 1 = touching)", "ASSUMED* (initial condition; an ensemble varies it)"),
-    _P("joint4.initial_direction", 0.0, "rad", "direction of the initial journal offset in J4 (journal - bearing), from +x counter-clockwise", "ASSUMED* (initial condition)"),
+    # the initial journal offset of each joint (J1-J4, in this order)
+    *(row for j in range(1, 5) for row in (
+        _P(f"joint{j}.initial_eccentricity", 0.0, "1", f"initial journal offset in J{j} as a fraction of its clearance (0 = centred, 1 = touching)", "ASSUMED* (initial condition; an ensemble varies it)"),
+        _P(f"joint{j}.initial_direction", 0.0, "rad", f"direction of the initial journal offset in J{j} (journal - bearing), from +x counter-clockwise", "ASSUMED* (initial condition)"),
+    )),
     _P("contact.bearing_radius", 7.5e-3, "m", "bearing (bush) radius of J1-J4; journal radius = bearing radius - clearance", "SRC ([A24] 3.1)"),
     _P("contact.bearing_length", 0.015, "m", "bearing axial length L", "SRC ([A24] 3.1)"),
     _P("contact.model", "wan2024", "", "normal law: wan2024 (Eq. 1 as reconstructed), hertz, lankarani_nikravesh, flores", "SRC/ASSUMED (sheet 5.2)"),
