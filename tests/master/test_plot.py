@@ -7,6 +7,7 @@ import sys
 import pytest
 
 from flapcosim.cli import main
+from two_mass_helpers import COUPLING
 
 SCENARIO = """
 name = "{name}"
@@ -16,18 +17,7 @@ step = 1e-3
 [fmus.mass]
 fmu = "OscillatorMass"
 parameters = {{ x0 = {x0} }}
-[fmus.coupling]
-fmu = "OscillatorCoupling"
-[[connections]]
-from = "mass.x"
-to = "coupling.x1"
-[[connections]]
-from = "mass.v"
-to = "coupling.v1"
-[[connections]]
-from = "coupling.force"
-to = "mass.force"
-"""
+""" + COUPLING
 
 
 @pytest.fixture(scope="module")

@@ -9,12 +9,8 @@ from flapcosim.demo.oscillator import monolithic
 
 K = 4 * math.pi**2  # both springs: 1 Hz for a unit mass
 
-# mass 1 starts at x0 = 1; append to a scenario's name and [experiment]
-TWO_MASS = """[fmus.mass]
-fmu = "OscillatorMass"
-[fmus.mass.parameters]
-x0 = 1.0
-[fmus.coupling]
+# the coupling half and the three connections; append to a scenario's [fmus.mass] table
+COUPLING = """[fmus.coupling]
 fmu = "OscillatorCoupling"
 [[connections]]
 from = "mass.x"
@@ -26,6 +22,12 @@ to = "coupling.v1"
 from = "coupling.force"
 to = "mass.force"
 """
+# the whole system, mass 1 starting at x0 = 1; append to a scenario's name and [experiment]
+TWO_MASS = """[fmus.mass]
+fmu = "OscillatorMass"
+[fmus.mass.parameters]
+x0 = 1.0
+""" + COUPLING
 
 
 def relative_error(r, kc=10.0, dc=0.5) -> float:
