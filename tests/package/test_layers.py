@@ -69,7 +69,7 @@ def _parents(name: str) -> set[str]:
 
 def test_the_graph_is_read():
     # the parser sees what we know is there, lazy imports included: a silent parser cannot pass
-    assert "flapcosim.cosim.runner" in GRAPH["flapcosim.cli"]  # inside cmd_run
+    assert "flapcosim.cosim.runner" in GRAPH["flapcosim.cosim.run_command"]  # inside run()
     assert "flapcosim.fmutools.project_fmus" in GRAPH["flapcosim.cosim.system"]
     assert "flapcosim.sweeps.pool" in GRAPH["flapcosim.paper.report"]  # inside a function
     assert "flapcosim.paper.report" in GRAPH["flapcosim.cli"]  # by name, in MODULE_VERBS

@@ -1,0 +1,28 @@
+"""`flapcosim info FMU`: an FMU's variables, capabilities and sampled inputs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def add_arguments(p) -> None:
+    p.add_argument("fmu")
+
+
+def run(a) -> int:
+    from .fmi import read_model
+
+    m = read_model(Path(a.fmu))
+    print(f"{m.path}\n  model {m.model_name} (identifier {m.identifier}), FMI {m.fmi_version}, "
+          f"{m.generation_tool or 'unknown tool'}")
+    print("  capabilities: " + ", ".join(f"{k}={'yes' if v else 'no'}" for k, v in m.capabilities.items()))
+    if m.sampled_inputs:
+        print("  sampled at each step's start (held at t_n under extrapolation): " + ", ".join(m.sampled_inputs))
+    rows = [("name", "causality", "variability", "type", "unit", "start", "description")]
+    for v in m.variables.values():
+        rows.append((v.name, v.causality, v.variability, v.type, v.unit or "",
+                     "" if v.start is None else str(v.start), v.description or ""))
+    widths = [max(len(r[i]) for r in rows) for i in range(6)]
+    for r in rows:
+        print("  " + "  ".join(c.ljust(w) for c, w in zip(r[:6], widths)) + "  " + r[6])
+    return 0
