@@ -23,13 +23,14 @@ from .signals import SignalError, make_signal
 TOP_KEYS = {"name", "description", "extends", "experiment", "fmus", "connections", "inputs", "outputs"}
 EXPERIMENT_KEYS = {"start", "stop", "step", "algorithm", "order", "extrapolation", "output_interval",
                    "step_control", "tolerance", "absolute_tolerance", "min_step", "max_step",
-                   "iterations", "coupling_tolerance", "call_timeout"}
+                   "iterations", "coupling_tolerance", "coupling_acceleration", "call_timeout"}
 FMU_KEYS = {"fmu", "parameters", "sampled_inputs", "isolation"}
 ISOLATION = ("none", "process")  # "process": the instance runs in a child process (isolation.py)
 CONNECTION_KEYS = {"from", "to", "factor", "offset", "map"}
 OUTPUT_KEYS = {"variables"}
 ALGORITHMS = ("gauss-seidel", "jacobi")
 STEP_CONTROLS = ("fixed", "adaptive")
+ACCELERATIONS = ("none", "aitken", "iqn-ils")  # of fixed-point iteration (acceleration.py)
 # positive numbers of the step control (min_step, max_step: default step / 1000 and 100 step)
 STEP_CONTROL_NUMBERS = ("tolerance", "absolute_tolerance", "min_step", "max_step", "coupling_tolerance")
 # top-level tables other commands add to a scenario (sweep files); `load` ignores them
@@ -209,6 +210,7 @@ class Experiment:
     max_step: float | None = None
     iterations: int = 1  # passes per macro step (fixed-point iteration); 1: explicit coupling
     coupling_tolerance: float | None = None
+    coupling_acceleration: str = "none"  # or "aitken", "iqn-ils" (acceleration.py)
     call_timeout: float | None = None  # [s] the longest FMI call of an isolated instance; None: no limit
 
     @property
@@ -337,6 +339,12 @@ def check(data: dict, file: Path) -> Scenario:
                 bad(("experiment", k), f"expected \"fixed\" or \"adaptive\", got {v!r}{close(str(v), STEP_CONTROLS)}")
             else:
                 exp.step_control = v
+        elif k == "coupling_acceleration":
+            if v not in ACCELERATIONS:
+                bad(("experiment", k), f"expected {', '.join(repr(a) for a in ACCELERATIONS)}, got {v!r}"
+                    f"{close(str(v), ACCELERATIONS)}")
+            else:
+                exp.coupling_acceleration = v
         elif k in STEP_CONTROL_NUMBERS:
             if not _number(v) or not math.isfinite(v) or v <= 0:
                 bad(("experiment", k), f"expected a positive number, got {_type_name(v)} {v!r}")
@@ -351,6 +359,10 @@ def check(data: dict, file: Path) -> Scenario:
         bad(("experiment", "step"), f"must be positive, got {exp.step!r}")
     if exp.stop <= exp.start:
         bad(("experiment", "stop"), f"must be greater than start ({exp.start!r}), got {exp.stop!r}")
+    if exp.coupling_acceleration != "none" and exp.iterations < 2:
+        bad(("experiment", "coupling_acceleration"),
+            f"{exp.coupling_acceleration!r} accelerates fixed-point iteration: it needs experiment.iterations > 1, "
+            f"got {exp.iterations}")
     if exp.adaptive and exp.step > 0:
         lo, hi = exp.step_bounds
         if lo > exp.step:
@@ -493,6 +505,8 @@ def check(data: dict, file: Path) -> Scenario:
                                       output_interval=exp.output_interval)  # None: every accepted step
     if exp.iterations > 1:
         resolved["experiment"].update(iterations=exp.iterations, coupling_tolerance=exp.iteration_tolerance)
+    if exp.coupling_acceleration != "none":
+        resolved["experiment"]["coupling_acceleration"] = exp.coupling_acceleration
     if exp.call_timeout is not None:  # only when given: the resolved scenario (and sweep hashes) stay as they were
         resolved["experiment"]["call_timeout"] = exp.call_timeout
     return Scenario(file, name, exp, fmus, connections, inputs, outputs, resolved, transforms)

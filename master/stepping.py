@@ -38,7 +38,9 @@ Fixed-point iteration: after the first pass, the slaves are restored and the
 step repeated (Coupling.iterate) with the last pass's values, until the
 connected outputs change by at most absolute_tolerance + coupling_tolerance *
 peak between two passes, or `iterations` passes.  Not converged: an adaptive
-step is rejected and halved; a fixed step is kept and counted.
+step is rejected and halved; a fixed step is kept and counted.  With
+`coupling_acceleration` the values a repeated pass starts from are chosen by
+Aitken relaxation or IQN-ILS (acceleration.py) instead of the last pass's.
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import acceleration
 from .algorithm import Coupling
 from .errors import SimulationError
 from .signals import breakpoints
@@ -153,12 +156,14 @@ class Stepper:
         self.conn_y = np.unique(np.concatenate([link.conn_src for link in c.links.values()]).astype(int))
         if self.adaptive:
             c.U_held = np.zeros_like(c.U)
+        self.acc = acceleration.make(exp.coupling_acceleration)
 
     # -- one attempt of a macro step ------------------------------------------------
+    def _scale(self) -> np.ndarray:
+        return self.exp.absolute_tolerance + self.exp.iteration_tolerance * self.peak[self.conn_y]
+
     def _converged(self, before: np.ndarray) -> bool:
-        j = self.conn_y
-        scale = self.exp.absolute_tolerance + self.exp.iteration_tolerance * self.peak[j]
-        return bool(np.all(np.abs(self.c.Y[j] - before) <= scale))
+        return bool(np.all(np.abs(self.c.Y[self.conn_y] - before) <= self._scale()))
 
     def _attempt(self, cp: Checkpoint, t: float, h: float, t_next: float) -> bool:
         """All passes of the step; False if fixed-point iteration did not converge."""
@@ -168,16 +173,26 @@ class Stepper:
         c.step(t, h, t_next)
         self.stats.passes += 1
         converged = True
-        for k in range(1, max(self.exp.iterations, 2 if startup else 1)):
+        passes = self.exp.iterations
+        if self.acc is not None:
+            self.acc.start()
+        for k in range(1, max(passes, 2 if startup else 1)):
             before = c.Y[self.conn_y].copy()
             cp.restore_slaves()
             c.iterate(t, h, t_next, keep_held=startup and k == 1)
             self.stats.passes += 1
-            if self.exp.iterations > 1:
-                np.maximum(self.peak, np.abs(c.Y), out=self.peak)
+            if passes > 1:
+                if self.acc is None:
+                    np.maximum(self.peak, np.abs(c.Y), out=self.peak)
                 converged = self._converged(before)
                 if converged:
                     break
+                if self.acc is not None and k + 1 < passes:  # the next pass starts from the accelerated values
+                    c.Y[self.conn_y] = self.acc.next(before, c.Y[self.conn_y], self._scale())
+        if self.acc is not None:
+            # the scale stays that of the step's start while it iterates: a wild pass before the
+            # accelerator has its secant must not loosen the test that ends the iteration
+            np.maximum(self.peak, np.abs(c.Y), out=self.peak)
         return converged
 
     def _defect(self) -> tuple[float, int]:
