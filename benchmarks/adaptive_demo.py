@@ -4,10 +4,13 @@
    both positions relative to the amplitude, accepted and rejected steps, passes.
 2. A stiff coupling spring (kc = 1e4 N/m, dc = 20 N s/m): explicit against iterated coupling at
    fixed steps.
+3. A stiffer one (kc = 1e5 N/m, dc = 63 N s/m), where plain fixed-point iteration diverges:
+   coupling_acceleration "none", "aitken", "iqn-ils" at fixed steps.
 
-    python benchmarks/adaptive_demo.py
+    python benchmarks/adaptive_demo.py [--accelerated]   (--accelerated: part 3 only)
 """
 
+import argparse
 import math
 from pathlib import Path
 
@@ -31,7 +34,27 @@ def run(kc=10.0, dc=0.5, **keys):
     return r, e / np.max(np.abs(exact[:, [0, 2]]))
 
 
+def accelerated():
+    print("\nstiffer coupling (kc = 1e5 N/m, dc = 63 N s/m), fixed steps, extrapolation 1, up to 50 passes:\n")
+    print("| algorithm | h | acceleration | error | passes | passes per step | unconverged steps |")
+    print("|---|---|---|---|---|---|---|")
+    for alg in ("jacobi", "gauss-seidel"):
+        for h in (0.01, 0.005, 0.002, 0.001):
+            for acc in ("none", "aitken", "iqn-ils"):
+                r, e = run(kc=1e5, dc=63.0, algorithm=alg, extrapolation=1, step=h, iterations=50,
+                           coupling_acceleration=acc)
+                st = r.info["step_statistics"]
+                err = f"{e:.3g}" if r.ok else f"failed at t = {r.failed_at:g} s"
+                print(f"| {alg} | {h:g} | {acc} | {err} | {st['iterations']} | "
+                      f"{st['iterations'] / st['accepted_steps']:.1f} | {st['unconverged_steps']} |", flush=True)
+
+
 def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--accelerated", action="store_true", help="only the accelerated iteration on the stiffer spring")
+    if ap.parse_args().accelerated:
+        accelerated()
+        return
     print("| algorithm | extrapolation | tolerance | error | error / tolerance | accepted | rejected | passes |")
     print("|---|---|---|---|---|---|---|---|")
     for alg in ("jacobi", "gauss-seidel"):
@@ -54,6 +77,7 @@ def main():
                 err = f"{e:.2e}" if r.ok else f"failed: {r.message}"
                 print(f"| {alg} | {ex} | {h:g} | {it} | {err} | {st['iterations']} | {st['unconverged_steps']} |",
                       flush=True)
+    accelerated()
 
 
 if __name__ == "__main__":

@@ -5,7 +5,9 @@ shaft-angle waveform error max|θ − θ_ref| / peak, the θ peak and the α pea
 over the whole run, against flapcosim.monolithic at rtol 1e-8; then wall time, accepted macro steps
 and passes (FMU steps per slave, rejected and repeated passes included).
 
-    python benchmarks/work_precision.py [--stop 0.5] [--cases s54_ema_ideal,s54_ema_j1,s54_ema_j1234]
+    python benchmarks/work_precision.py [--stop 0.5] [--cases s54_ema_ideal,s54_ema_j1,s54_ema_j1234] [--only TEXT]
+
+--only keeps the runs whose label contains TEXT (e.g. "iqn-ils").
 """
 
 import argparse
@@ -30,6 +32,12 @@ RUNS = (
         {"step_control": "adaptive", "tolerance": 1e-3, "iterations": 3})]
     + [("iterative Jacobi, extrapolation 1", "jacobi", 1, h, {"iterations": 10}) for h in (1e-3, 5e-4, 2.5e-4)]
     + [("iterative GS, extrapolation 1", "gauss-seidel", 1, 5e-4, {"iterations": 10})]
+    # fixed-point iteration accelerated (coupling_acceleration), fixed and adaptive steps
+    + [(f"iterative Jacobi, extrapolation 1, {acc}", "jacobi", 1, h, {"iterations": 20, "coupling_acceleration": acc})
+       for acc in ("aitken", "iqn-ils") for h in (1e-3, 5e-4, 2.5e-4, 1e-4)]
+    + [("adaptive GS, extrapolation 1, iqn-ils", "gauss-seidel", 1, 1e-4,
+        {"step_control": "adaptive", "tolerance": tol, "iterations": 20, "coupling_acceleration": "iqn-ils"})
+       for tol in (1e-3, 3e-4, 1e-4)]
 )
 
 
@@ -51,6 +59,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--stop", type=float, default=0.5)
     ap.add_argument("--cases", default="s54_ema_ideal,s54_ema_j1,s54_ema_j1234")
+    ap.add_argument("--only", default="", help="only the runs whose label contains this")
     a = ap.parse_args()
     for case in a.cases.split(","):
         path = case_path(case)
@@ -61,6 +70,8 @@ def main():
         print("| scheme | step or tolerance | θ waveform | θ peak | α peak | accepted steps | passes | wall (s) |")
         print("|---|---|---|---|---|---|---|---|")
         for label, alg, ex, h, keys in RUNS:
+            if a.only not in label:
+                continue
             over = [("experiment.algorithm", alg), ("experiment.extrapolation", ex),
                     ("experiment.output_interval", max(h, 5e-4))]  # on the reference grid; α needs 0.5 ms
             over += [(f"experiment.{k}", v) for k, v in keys.items()]

@@ -111,12 +111,17 @@ def test_accelerated_iteration_converges_on_a_stiff_spring_where_plain_iteration
     assert meta["scenario"]["experiment"]["coupling_acceleration"] == "aitken"
 
 
-def test_plain_iteration_is_unchanged_by_the_new_key(path):
+def test_none_is_plain_iteration_and_an_accelerator_changes_only_the_way_to_the_fixed_point(path):
     keys = dict(step=0.002, stop=0.5)  # where plain iteration converges
-    a = run(path, **keys)
-    b = run(path, coupling_acceleration="none", **keys)
-    assert a.ok and np.array_equal(a.data, b.data)
-    assert a.info["step_statistics"] == b.info["step_statistics"]
+    plain = run(path, **keys)
+    none = run(path, coupling_acceleration="none", **keys)
+    assert plain.ok and np.array_equal(plain.data, none.data)
+    assert plain.info["step_statistics"] == none.info["step_statistics"]
+    iqn = run(path, coupling_acceleration="iqn-ils", **keys)
+    assert iqn.ok and not np.array_equal(iqn.data, plain.data)
+    assert iqn.info["step_statistics"]["iterations"] < plain.info["step_statistics"]["iterations"]
+    # the same fixed point, to within the coupling tolerance's effect
+    assert abs(relative_error(iqn) - relative_error(plain)) < 1e-3
 
 
 CASE = "s54_ema_ideal"  # no clearance: the fully engaged drive spring
