@@ -96,6 +96,9 @@ def _independent(V: list, W: list) -> tuple[list, list]:
     return keep_v, keep_w
 
 
+ACCELERATORS = {"aitken": Aitken, "iqn-ils": IqnIls}
+
+
 def make(name: str):
-    """The accelerator of experiment.coupling_acceleration, None for plain iteration."""
-    return {"none": None, "aitken": Aitken, "iqn-ils": IqnIls}[name]() if name != "none" else None
+    """The accelerator of experiment.coupling_acceleration, None for plain iteration ("none")."""
+    return None if name == "none" else ACCELERATORS[name]()
