@@ -9,6 +9,9 @@ Deviations over the window (the last two cycles), in the report's metrics:
 - acceleration: |peak - peak_ref| / peak_ref of the sampled alpha (1 ms mean; needs outputs at
   0.5 ms or finer, so not for a 1 ms step), and its RMS index against the reference.
 Writes DIR/cosim_error.json, DIR/report.md, DIR/figures/cosim_error.png.
+
+A full `report paper` runs the study on REPORT_STEPS, in the pool of its cases (flapcosim.report),
+and its run of CASE stands for the study's run at the default setting.
 """
 
 from __future__ import annotations
@@ -24,13 +27,35 @@ import numpy as np
 CASE = "s54_ema_j1"
 STEPS = (1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5)
 SCHEMES = tuple((alg, ex) for alg in ("jacobi", "gauss-seidel") for ex in (0, 1))
+# `report paper` stops at 2e-5 s: the four 1e-5 s runs were a quarter of its CPU time, and at the
+# default step, which the paper report shows, nothing changes (docs/performance.md)
+REPORT_STEPS = STEPS[:-1]
 DEFAULT = ("gauss-seidel", 1, 1e-4)  # the paper scenarios' setting (scenarios/paper/linkage.toml)
 REF_GRID = 1e-4  # the monolithic record: every controller sample
 TARGETS = {"theta": 0.005, "alpha": 0.05}
 
 
-def _job(spec):
-    """Worker: ('mono', rtol) or ('cosim', algorithm, extrapolation, step) -> (t, theta, omega) or error."""
+def specs(steps=STEPS) -> list[tuple]:
+    """The study's runs: ('mono', rtol) and ('cosim', algorithm, extrapolation, step)."""
+    return [("mono", 1e-8), ("mono", 1e-9)] + [("cosim", a, e, h) for a, e in SCHEMES for h in steps]
+
+
+def cost(spec) -> float:
+    """A rough rank of a run's time (measured), to start the longest first: a co-simulation's grows
+    about as step^-0.8, the monolithic reference's is about two of the default step's."""
+    return 2.0 if spec[0] == "mono" else (DEFAULT[2] / spec[3]) ** 0.8
+
+
+def _overrides(spec) -> list:
+    _, alg, ex, h = spec
+    over = [("experiment.algorithm", alg), ("experiment.extrapolation", ex)]
+    if h < REF_GRID:
+        over.append(("experiment.output_interval", REF_GRID))
+    return over
+
+
+def run_one(spec):
+    """Worker: one of specs() -> (t, theta, omega) or error."""
     from .paper_cases import case_path
 
     path = case_path(CASE)
@@ -43,13 +68,27 @@ def _job(spec):
                 "wall": time.perf_counter() - t0, "ok": True}
     from .runner import run_file
 
-    _, alg, ex, h = spec
-    over = [("experiment.algorithm", alg), ("experiment.extrapolation", ex)]
-    if h < REF_GRID:
-        over.append(("experiment.output_interval", REF_GRID))
-    res = run_file(path, overrides=over, step=h)
+    res = run_file(path, overrides=_overrides(spec), step=spec[3])
     return {"t": res["time"], "theta": res["linkage.shaft_angle"], "omega": res["linkage.shaft_speed"],
             "wall": res.wall_time, "ok": res.ok, "message": res.message}
+
+
+def same_as_case(study) -> tuple | None:
+    """The spec of `study` whose run is the paper report's run of CASE (the same resolved scenario), or None."""
+    from .paper_cases import case_path
+    from .scenario import load
+
+    spec = ("cosim", *DEFAULT)
+    if spec not in study:
+        return None
+    path = case_path(CASE)
+    return spec if load(path, _overrides(spec), None, spec[3]).resolved == load(path).resolved else None
+
+
+def from_case(r: dict) -> dict:
+    """run_one's result from paper_cases.run_case's for CASE."""
+    return {"t": r["time"], "theta": r["linkage.shaft_angle"], "omega": r["linkage.shaft_speed"],
+            "wall": r["wall_time"], "ok": r["ok"], "message": r["message"]}
 
 
 def _deviation(run, ref, last):
@@ -80,22 +119,37 @@ def run_study(out: Path, workers=None, steps=STEPS) -> list[dict]:
     """Run the study, write DIR/cosim_error.json, DIR/report.md and DIR/figures; return the records."""
     from . import interrupt, project_fmus
     from .errors import Interrupted
-    from .pool import JobFailed, run_jobs
+    from .pool import run_jobs
 
     out.mkdir(parents=True, exist_ok=True)
     for ident in ("EMA", "Linkage"):
         project_fmus.ensure(ident)
-    specs = [("mono", 1e-8), ("mono", 1e-9)] + [("cosim", a, e, h) for a, e in SCHEMES for h in steps]
+    todo = sorted(specs(steps), key=cost, reverse=True)  # the longest first: no worker idles at the end
     t0 = time.perf_counter()
     results = {}
-    for i, r in run_jobs(_job, specs, workers):
-        results[specs[i]] = r
-        state = "failed" if isinstance(r, JobFailed) or not r["ok"] else f"{r['wall']:.1f} s"
-        print(f"  [{len(results)}/{len(specs)}] {specs[i]}: {state}", file=sys.stderr)
+    for i, r in run_jobs(run_one, todo, workers):
+        results[todo[i]] = r
+        print_progress(todo[i], r, len(results), len(todo))
     if interrupt.received() is not None:
         raise Interrupted(f"co-simulation error study interrupted by {interrupt.name(interrupt.received())}: "
-                          f"{len(results)} of {len(specs)} runs came back (the study does not resume)",
+                          f"{len(results)} of {len(todo)} runs came back (the study does not resume)",
                           interrupt.received())
+    return write_study(out, results, time.perf_counter() - t0)
+
+
+def print_progress(spec, r, done: int, total: int) -> None:
+    from .pool import JobFailed
+
+    state = "failed" if isinstance(r, JobFailed) or not r["ok"] else f"{r['wall']:.1f} s"
+    print(f"  [{done}/{total}] {spec}: {state}", file=sys.stderr)
+
+
+def write_study(out: Path, results: dict, wall: float, with_cases: bool = False) -> list[dict]:
+    """The records of the runs (spec -> run_one's result or a JobFailed) into DIR; return them.
+    `with_cases`: they ran in the paper report's pool, and `wall` is the time of both."""
+    from .pool import JobFailed
+
+    out.mkdir(parents=True, exist_ok=True)
     ref, ref9 = results[("mono", 1e-8)], results[("mono", 1e-9)]
     if isinstance(ref, JobFailed) or isinstance(ref9, JobFailed):
         from .errors import SimulationError
@@ -104,7 +158,7 @@ def run_study(out: Path, workers=None, steps=STEPS) -> list[dict]:
     last = 1.0  # two cycles of the 2 Hz command
     records = [{"run": "monolithic rtol 1e-9", "algorithm": "monolithic", "extrapolation": None, "step": None,
                 "ok": True, "wall_time": ref9["wall"], **_deviation(ref9, ref, last)}]
-    for spec in specs[2:]:
+    for spec in sorted((s for s in results if s[0] == "cosim"), key=lambda s: (SCHEMES.index(s[1:3]), -s[3])):
         r = results[spec]
         rec = {"run": "cosim", "algorithm": spec[1], "extrapolation": spec[2], "step": spec[3]}
         if isinstance(r, JobFailed) or not r["ok"]:
@@ -114,7 +168,7 @@ def run_study(out: Path, workers=None, steps=STEPS) -> list[dict]:
         records.append(rec)
     (out / "cosim_error.json").write_text(json.dumps(records, indent=1) + "\n")
     _plot(records, out / "figures")
-    _markdown(records, ref, out, time.perf_counter() - t0)
+    _markdown(records, ref, out, wall, with_cases)
     d = next(r for r in records if (r["algorithm"], r["extrapolation"], r["step"]) == DEFAULT)
     print(f"cosim-error report in {out}: default ({DEFAULT[0]}, extrapolation {DEFAULT[1]}, h = {DEFAULT[2]:g} s): "
           f"shaft angle peak {100 * d['theta_peak']:.3f} % (waveform {100 * d['theta_wave']:.3f} %), "
@@ -177,12 +231,14 @@ def _pct(v):
     return "n/a" if v is None or not math.isfinite(v) else f"{100 * v:.3g} %"
 
 
-def _markdown(records, ref, out: Path, wall: float):
+def _markdown(records, ref, out: Path, wall: float, with_cases: bool):
+    when = (f"Run in the paper report's pool with its cases: {wall:.1f} s wall for both." if with_cases
+            else f"Study wall time {wall:.1f} s.")
     lines = ["# Co-simulation error against the monolithic reference", "",
              f"Case `{CASE}` (2 Hz, J1 0.1 mm, PRSM = anchorage = 3e8 N/m), window: the last two cycles.  "
              f"Reference: `flapcosim.monolithic` at rtol 1e-8 ({ref['wall']:.1f} s wall).  Targets at the default "
              f"step: shaft angle within {100 * TARGETS['theta']:g} %, peak acceleration within "
-             f"{100 * TARGETS['alpha']:g} %.  Study wall time {wall:.1f} s.", "",
+             f"{100 * TARGETS['alpha']:g} %.  {when}", "",
              "| algorithm | extrapolation | step (s) | θ peak | θ waveform | α peak | α RMS index | wall (s) |",
              "|---|---|---|---|---|---|---|---|"]
     for r in records:

@@ -82,12 +82,18 @@ def _cost(name: str) -> int:
 
 
 def run_cases(names: list[str], out_dir: Path | None, workers: int | None, stop_time=None,
-              progress=True, resume=False) -> dict:
-    """Run the cases in worker processes; return name -> Series.  Raises InputError for unknown ones,
-    Interrupted after SIGINT/SIGTERM (the finished cases' runs are kept for --resume)."""
-    from . import interrupt, project_fmus
+              progress=True, resume=False, study=(), when_cases_done=None) -> tuple[dict, dict]:
+    """Run the cases in worker processes; return (name -> Series, study spec -> result).  Raises
+    InputError for unknown ones, Interrupted after SIGINT/SIGTERM (the finished cases' runs are kept
+    for --resume).
+
+    `study`: runs of the co-simulation error study (cosim_error.specs) for the same pool, queued
+    after the cases, the longest first, so that no worker idles between the two and
+    `when_cases_done(series)` (the figures) runs while the workers do them.  The study's run at its
+    default setting is the report's run of its case, when that resolves to the same scenario."""
+    from . import cosim_error, interrupt, project_fmus
     from .errors import Interrupted
-    from .paper_cases import Series, case_path, load_done, run_case
+    from .paper_cases import Series, case_path, load_done
     from .pool import JobFailed, run_jobs
 
     paths = {n: case_path(n) for n in names}
@@ -97,27 +103,47 @@ def run_cases(names: list[str], out_dir: Path | None, workers: int | None, stop_
     for ident in ("EMA", "Linkage"):  # build once, before the workers fork (they would race)
         project_fmus.ensure(ident)
     runs = None if out_dir is None else out_dir / "runs"
-    series, failed = {}, []
-    for n in names if resume and runs is not None else ():
-        done = load_done(n, paths[n], runs, stop_time)
-        if done is not None:
-            series[n] = Series.from_run(done)
-    if series and progress:
-        print(f"  {len(series)} cases already done in {runs}", file=sys.stderr)
-    todo = [n for n in names if n not in series]
-    jobs = [(n, str(paths[n]), None if runs is None else str(runs), (), stop_time, None) for n in todo]
-    for i, r in run_jobs(run_case, jobs, workers):
-        name = todo[i]
+    shared = cosim_error.same_as_case(study) if cosim_error.CASE in names and stop_time is None else None
+    series, failed, studied = {}, [], {}
+
+    def all_back():
+        nonlocal when_cases_done
+        if when_cases_done is not None and len(series) == len(names) and interrupt.received() is None:
+            when_cases_done, call = None, when_cases_done
+            call(series)
+
+    def case_done(name, r):
+        if shared and name == cosim_error.CASE:
+            studied[shared] = r if isinstance(r, JobFailed) else cosim_error.from_case(r)
         if isinstance(r, JobFailed):
             failed.append(f"{name}: {r}")
         elif not r["ok"]:
             failed.append(f"{name}: {r['message']}")
         else:
             series[name] = Series.from_run(r)
+
+    for n in names if resume and runs is not None else ():
+        done = load_done(n, paths[n], runs, stop_time)
+        if done is not None:
+            case_done(n, done)
+    if series and progress:
+        print(f"  {len(series)} cases already done in {runs}", file=sys.stderr)
+    all_back()
+    todo = [n for n in names if n not in series]
+    jobs = [("case", (n, str(paths[n]), None if runs is None else str(runs), (), stop_time, None)) for n in todo]
+    jobs += [("study", s) for s in sorted(study, key=cosim_error.cost, reverse=True) if s != shared]
+    for i, r in run_jobs(_job, jobs, workers):
+        kind, arg = jobs[i]
+        if kind == "study":
+            studied[arg] = r
+            cosim_error.print_progress(arg, r, len(studied), len(study))
+            continue
+        name = arg[0]
+        case_done(name, r)
         if progress:
-            done = len(series) + len(failed)
-            print(f"  [{done}/{len(names)}] {name}: "
+            print(f"  [{len(series) + len(failed)}/{len(names)}] {name}: "
                   f"{'failed' if name not in series else f'{series[name].wall_time:.1f} s'}", file=sys.stderr)
+        all_back()
     sig = interrupt.received()
     if sig is not None:
         kept = "" if runs is None else f" (kept in {runs}; --resume continues)"
@@ -127,7 +153,19 @@ def run_cases(names: list[str], out_dir: Path | None, workers: int | None, stop_
         from .errors import SimulationError
 
         raise SimulationError("cases failed: " + "; ".join(failed))
-    return series
+    return series, studied
+
+
+def _job(job):
+    """Worker: ("case", paper_cases.run_case's job) or ("study", a cosim_error spec)."""
+    kind, arg = job
+    if kind == "case":
+        from .paper_cases import run_case
+
+        return run_case(arg)
+    from .cosim_error import run_one
+
+    return run_one(arg)
 
 
 def cell_records(S: dict) -> list[tuple]:
@@ -168,19 +206,32 @@ def _paper(a) -> int:
     out.mkdir(parents=True, exist_ok=True)
     names = sorted(_needed(cases), key=_cost, reverse=True)  # the slowest first: the pool ends sooner
     print(f"flapcosim report paper: {len(names)} cases on {a.workers or 'all'} workers", file=sys.stderr)
-    S = run_cases(names, out, a.workers, a.stop_time, resume=a.resume)
+    from . import cosim_error
+
+    with_study = not (a.cases or a.stop_time is not None or a.no_cosim_error)  # a full report says what coupling costs
+    ensemble = getattr(a, "ensemble", None) is not None
+    draw_early = not (a.no_figures or ensemble)  # an ensemble's figures wait for its bands
+
+    def figures_meanwhile(S):  # while the workers run the study
+        from .figures import make_figures
+
+        make_figures(S, out / "figures")
+
+    t_study = time.perf_counter()
+    S, studied = run_cases(names, out, a.workers, a.stop_time, resume=a.resume,
+                           study=cosim_error.specs(cosim_error.REPORT_STEPS) if with_study else (),
+                           when_cases_done=figures_meanwhile if draw_early else None)
+    cosim = None
+    if with_study:
+        cosim = cosim_error.write_study(out / COSIM_FOLDER, studied, time.perf_counter() - t_study, with_cases=True)
     ens = None
-    if getattr(a, "ensemble", None) is not None:
+    if ensemble:
         from .ensemble import run_ensemble
 
         ens = run_ensemble(names, out, a.ensemble, a.seed, a.uncertain, a.workers, a.scheduler, a.resume, a.stop_time)
-    cosim = None
-    if not (a.cases or a.stop_time is not None or a.no_cosim_error):  # a full report says what coupling costs
-        from .cosim_error import run_study
-
-        cosim = run_study(out / COSIM_FOLDER, a.workers)
     run_wall = time.perf_counter() - t0
-    summary = write_report(S, out, run_wall, figures=not a.no_figures, cosim=cosim, ensemble=ens)
+    summary = write_report(S, out, run_wall, figures=not a.no_figures, cosim=cosim, ensemble=ens,
+                           drawn=draw_early)
     print(f"report in {out}: {len(S)} cases, {time.perf_counter() - t0:.1f} s wall; {summary}")
     return 0
 
@@ -203,9 +254,10 @@ def _check_ensemble_arguments(a) -> None:
 
 
 def write_report(S: dict, out: Path, run_wall: float, figures: bool = True, cosim: list | None = None,
-                 ensemble=None) -> str:
-    """Write DIR/report.md, the JSON files and the figures; return the one-line summary.
-    With an `ensemble` (flapcosim.ensemble) the records, tables, figures and summary gain its statistics."""
+                 ensemble=None, drawn: bool = False) -> str:
+    """Write DIR/report.md, the JSON files and the figures (unless `drawn` already); return the one-line
+    summary.  With an `ensemble` (flapcosim.ensemble) the records, tables, figures and summary gain its
+    statistics."""
     from . import paper_claims
     from .paper_data import meets_target, target
 
@@ -215,7 +267,7 @@ def write_report(S: dict, out: Path, run_wall: float, figures: bool = True, cosi
         _add_ensemble(ensemble, cells, claims)
     (out / "paper_tables.json").write_text(json.dumps([r for _, r in cells], indent=1) + "\n")
     (out / "paper_claims.json").write_text(json.dumps(claims, indent=1) + "\n")
-    if figures:
+    if figures and not drawn:
         from .figures import make_figures
 
         make_figures(S, out / "figures", bands=None if ensemble is None else ensemble.bands)
@@ -307,7 +359,7 @@ def _one_case(a) -> int:
     """Run one case (and the ideals its cells use); print its cells next to the paper's."""
     name = a.case.replace("-", "_")
     out = Path(a.out) if a.out else None
-    S = run_cases(_needed([name]), out, a.workers, a.stop_time, progress=False, resume=a.resume)
+    S, _ = run_cases(_needed([name]), out, a.workers, a.stop_time, progress=False, resume=a.resume)
     rows = [(c, r) for c, r in cell_records(S) if c.case == name]
     s = S[name]
     print(f"{name}: {s.t[-1]:g} s simulated in {s.wall_time:.1f} s wall")

@@ -53,3 +53,23 @@ def test_the_paper_reports_section(study):
     assert len(rows) == 4 and sum("(default)" in ln for ln in rows) == 1
     assert "| gauss-seidel (default) | 1 |" in lines[[i for i, ln in enumerate(lines) if "(default)" in ln][0]]
     assert lines[-1] == "![co-simulation error](cosim-error/figures/cosim_error.png)"
+
+
+def test_in_the_paper_reports_pool_the_study_gives_the_same_records(study, tmp_path):
+    """`report paper` queues the study's runs behind its cases in one pool, draws the figures once the
+    cases are back, and takes its run of the case for the study's run at the default setting."""
+    from flapcosim.report import run_cases
+
+    _, records = study
+    drawn = []
+    S, studied = run_cases([cosim_error.CASE], tmp_path, 2, progress=False, study=cosim_error.specs((2e-4, 1e-4)),
+                           when_cases_done=lambda series: drawn.append(sorted(series)))
+    assert drawn == [[cosim_error.CASE]]
+    assert studied[("cosim", *cosim_error.DEFAULT)]["wall"] == S[cosim_error.CASE].wall_time  # not run again
+    ours = cosim_error.write_study(tmp_path / "cosim-error", studied, 1.0, with_cases=True)
+
+    def without_walls(rs):
+        return [{k: v for k, v in r.items() if k != "wall_time"} for r in rs]
+
+    assert json.dumps(without_walls(ours)) == json.dumps(without_walls(records))
+    assert "in the paper report's pool" in (tmp_path / "cosim-error" / "report.md").read_text()
