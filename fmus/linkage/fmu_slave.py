@@ -1,8 +1,10 @@
 """Linkage: pythonfmu adapter of the planar flap linkage (flap_linkage package inside the FMU)."""
 
+import ctypes
 import functools
 import math
 import pickle
+import threading
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
@@ -59,6 +61,23 @@ def step_problem(phase: str, t: float, h: float, t_stop: float, inputs: dict) ->
     if not all(map(math.isfinite, inputs.values())):
         return f"input(s) not finite: {', '.join(n for n, v in inputs.items() if not math.isfinite(v))}"
     return None
+
+
+_THREADS = set()  # threads whose Python thread state is kept
+
+
+def keep_thread_state() -> None:
+    """Keep the calling thread's Python thread state from one FMI call to the next.
+
+    pythonfmu wraps every call in PyGILState_Ensure/Release.  On a thread that Python did not start
+    (libcosim's and Ecos's workers) that creates and destroys a thread state per call: in libcosim
+    the coupled system spent 2.5x the CPU time per step (docs/performance.md).  One Ensure that is
+    never released keeps the state; the GIL is still released at the end of every call.
+    """
+    ident = threading.get_ident()
+    if ident not in _THREADS:
+        _THREADS.add(ident)
+        ctypes.pythonapi.PyGILState_Ensure()
 
 
 class Linkage(Fmi2Slave):
@@ -206,6 +225,7 @@ class Linkage(Fmi2Slave):
         self._phase = "terminated"
 
     def do_step(self, current_time, step_size):
+        keep_thread_state()
         why = step_problem(self._phase, current_time, step_size, self._t_stop, self._u)
         if why:  # fmi2Discard with the reason, instead of stepping a model that is not set up
             self.log(f"fmi2DoStep refused: {why}", Fmi2Status.discard)
