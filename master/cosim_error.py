@@ -27,9 +27,10 @@ import numpy as np
 CASE = "s54_ema_j1"
 STEPS = (1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5)
 SCHEMES = tuple((alg, ex) for alg in ("jacobi", "gauss-seidel") for ex in (0, 1))
-# `report paper` stops at 2e-5 s: the four 1e-5 s runs were a quarter of its CPU time, and at the
-# default step, which the paper report shows, nothing changes (docs/performance.md)
-REPORT_STEPS = STEPS[:-1]
+# `report paper` stops at 5e-5 s: its eight runs at 2e-5 and 1e-5 s were 40 % of the report's CPU
+# time, and the rows at the default step, which the paper report shows, stay as they are
+# (docs/performance.md); `report cosim-error` runs every step
+REPORT_STEPS = STEPS[:-2]
 DEFAULT = ("gauss-seidel", 1, 1e-4)  # the paper scenarios' setting (scenarios/paper/linkage.toml)
 REF_GRID = 1e-4  # the monolithic record: every controller sample
 TARGETS = {"theta": 0.005, "alpha": 0.05}
@@ -179,8 +180,9 @@ def write_study(out: Path, results: dict, wall: float, with_cases: bool = False)
 def summary_lines(records, link: str) -> list[str]:
     """The paper report's section: every scheme at the default step, and where the whole study is."""
     h = DEFAULT[2]
+    steps = [r["step"] for r in records if r["step"] is not None]
     lines = [f"Deviation of the co-simulation from the monolithic reference (the same equations in one process, "
-             f"rtol 1e-8) on `{CASE}` at h = {h:g} s; the whole study (1e-3 … 1e-5 s) with its plot: "
+             f"rtol 1e-8) on `{CASE}` at h = {h:g} s; the whole study ({max(steps):g} … {min(steps):g} s) with its plot: "
              f"[{link}/report.md]({link}/report.md).  Targets at the default: shaft angle "
              f"{100 * TARGETS['theta']:g} %, α peak {100 * TARGETS['alpha']:g} %.", "",
              "| algorithm | extrapolation | θ peak | θ waveform | α peak | α RMS index |", "|---|---|---|---|---|---|"]
