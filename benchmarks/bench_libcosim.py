@@ -1,6 +1,7 @@
 """The default system in libcosim: where the time of a run goes, stepping and whole process apart.
 
-    python benchmarks/bench_libcosim.py [--steps 5000] [--repeat 3]
+    python benchmarks/bench_libcosim.py [--steps 5000] [--repeat 3] [--switch-interval S]
+                                        [--ema EMA.fmu --linkage Linkage.fmu]
 
 The system is EMA.fmu and Linkage.fmu with their defaults, a constant 2 mm position command,
 Jacobi (libcosim's fixed-step algorithm), 1e-4 s.  Each configuration runs in a fresh process:
@@ -12,7 +13,9 @@ Jacobi (libcosim's fixed-step algorithm), 1e-4 s.  Each configuration runs in a 
 - `ssp, N worker threads`: the system exported as an SSP package (`flapcosim export-ssp`) whose
   osp:FixedStepAlgorithm sets libcosim's numWorkerThreads (default: one less than the cores).
 Wall and CPU time (process_time: every thread of the process) are printed for each phase: on a
-shared machine the CPU time is the steadier figure.  RTF = simulated time / time.
+shared machine the CPU time is the steadier figure.  RTF = simulated time / time.  --ema and
+--linkage run other builds of the FMUs (an older revision's, from $FLAPCOSIM_CACHE/fmus) instead
+of this tree's, in every configuration.
 """
 
 from __future__ import annotations
@@ -107,12 +110,14 @@ def run(cmd: list[str], cwd=None) -> tuple[float, str]:
     return wall, p.stdout
 
 
-def ssp_with_threads(src: Path, dst: Path, threads: int) -> Path:
-    """A copy of the SSP package with numWorkerThreads on its osp:FixedStepAlgorithm."""
+def ssp_with(src: Path, dst: Path, threads: int | None, fmus: dict) -> Path:
+    """A copy of the SSP package with numWorkerThreads on its osp:FixedStepAlgorithm (unless None)
+    and these FMU files (instance -> path) in resources/."""
+    files = {f"resources/{Path(p).name}": p for p in fmus.values()}
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
         for item in zin.infolist():
-            data = zin.read(item.filename)
-            if item.filename == "SystemStructure.ssd":
+            data = Path(files[item.filename]).read_bytes() if item.filename in files else zin.read(item.filename)
+            if item.filename == "SystemStructure.ssd" and threads is not None:
                 text = data.decode()
                 tag = "<osp:FixedStepAlgorithm "
                 assert tag in text, "no osp:FixedStepAlgorithm in the export"
@@ -125,6 +130,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=5000, help="communication steps (default 5000 = 0.5 s)")
     ap.add_argument("--repeat", type=int, default=3, help="runs per configuration (the best is printed)")
+    ap.add_argument("--switch-interval", type=float, help="sys.setswitchinterval in every run (default: Python's 5 ms)")
+    ap.add_argument("--ema", help="EMA.fmu to run (default: this tree's build)")
+    ap.add_argument("--linkage", help="Linkage.fmu to run (default: this tree's build)")
     ap.add_argument("--child", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.child:
@@ -138,7 +146,8 @@ def main():
     from flapcosim import project_fmus
 
     print_reference_loop()
-    fmus = {"ema": str(project_fmus.ensure("EMA")), "linkage": str(project_fmus.ensure("Linkage"))}
+    fmus = {"ema": a.ema or str(project_fmus.ensure("EMA")), "linkage": a.linkage or str(project_fmus.ensure("Linkage"))}
+    print(f"FMUs: {fmus['ema']}, {fmus['linkage']}")
     sim = a.steps * H
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -148,11 +157,10 @@ def main():
         spec = {"step": H, "steps": a.steps, "fmus": fmus, "connections": CONNECTIONS,
                 "initial": {"ema.position_command": COMMAND}, "record": RECORD}
         (tmp / "spec.json").write_text(json.dumps(spec))
-        configs = [("api", {"fmus": fmus, "reads": True}), ("api, no reads", {"fmus": fmus, "reads": False}),
-                   ("ssp, default worker threads", {"ssp": str(tmp / "default.ssp")})]
-        for n in (1, 0):
-            configs.append((f"ssp, {n} worker threads",
-                            {"ssp": str(ssp_with_threads(tmp / "default.ssp", tmp / f"w{n}.ssp", n))}))
+        configs = [("api", {"fmus": fmus, "reads": True}), ("api, no reads", {"fmus": fmus, "reads": False})]
+        for n in (None, 1, 0):
+            ssp = ssp_with(tmp / "default.ssp", tmp / f"w{n}.ssp", n, fmus)
+            configs.append((f"ssp, {'default' if n is None else n} worker threads", {"ssp": str(ssp)}))
         best: dict[str, tuple] = {}
         for _ in range(max(1, a.repeat)):
             wall, _out = run([sys.executable, str(ROOT / "tests" / "interop" / "run_libcosim.py"),
@@ -160,7 +168,8 @@ def main():
             if "run_libcosim.py" not in best or wall < best["run_libcosim.py"][0]:
                 best["run_libcosim.py"] = (wall, None)
             for name, extra in configs:
-                wall, out = run([sys.executable, __file__, "--child", json.dumps({"steps": a.steps, **extra})])
+                child_spec = {"steps": a.steps, "switch_interval": a.switch_interval, **extra}
+                wall, out = run([sys.executable, __file__, "--child", json.dumps(child_spec)])
                 phases = json.loads(out.strip().splitlines()[-1])
                 if name not in best or phases["stepping"][1] < best[name][1]["stepping"][1]:
                     best[name] = (wall, phases)

@@ -27,7 +27,7 @@ import numpy as np
 CASE = "s54_ema_j1"
 STEPS = (1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5)
 SCHEMES = tuple((alg, ex) for alg in ("jacobi", "gauss-seidel") for ex in (0, 1))
-# `report paper` stops at 5e-5 s: its eight runs at 2e-5 and 1e-5 s were 40 % of the report's CPU
+# `report paper` stops at 5e-5 s: its eight runs at 2e-5 and 1e-5 s were 41 % of the report's CPU
 # time, and the rows at the default step, which the paper report shows, stay as they are
 # (docs/performance.md); `report cosim-error` runs every step
 REPORT_STEPS = STEPS[:-2]

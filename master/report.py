@@ -193,6 +193,7 @@ TABLE_ORDER = ["Table 4", "Table 5", "Section 5.1", "Section 5.2", "Table 6", "T
 
 
 def _paper(a) -> int:
+    from . import cosim_error
     from .paper_cases import list_cases
 
     if a.case and a.cases:
@@ -206,8 +207,6 @@ def _paper(a) -> int:
     out.mkdir(parents=True, exist_ok=True)
     names = sorted(_needed(cases), key=_cost, reverse=True)  # the slowest first: the pool ends sooner
     print(f"flapcosim report paper: {len(names)} cases on {a.workers or 'all'} workers", file=sys.stderr)
-    from . import cosim_error
-
     with_study = not (a.cases or a.stop_time is not None or a.no_cosim_error)  # a full report says what coupling costs
     ensemble = getattr(a, "ensemble", None) is not None
     draw_early = not (a.no_figures or ensemble)  # an ensemble's figures wait for its bands
@@ -217,13 +216,13 @@ def _paper(a) -> int:
 
         make_figures(S, out / "figures")
 
-    t_study = time.perf_counter()
+    t_pool = time.perf_counter()
     S, studied = run_cases(names, out, a.workers, a.stop_time, resume=a.resume,
                            study=cosim_error.specs(cosim_error.REPORT_STEPS) if with_study else (),
                            when_cases_done=figures_meanwhile if draw_early else None)
     cosim = None
     if with_study:
-        cosim = cosim_error.write_study(out / COSIM_FOLDER, studied, time.perf_counter() - t_study, with_cases=True)
+        cosim = cosim_error.write_study(out / COSIM_FOLDER, studied, time.perf_counter() - t_pool, with_cases=True)
     ens = None
     if ensemble:
         from .ensemble import run_ensemble
