@@ -11,7 +11,7 @@ import pickle
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
-from flap_ema.guards import Guarded, never_raise, step_problem
+from flap_ema.guards import Guarded, keep_thread_state, never_raise, step_problem
 from flap_ema.kernel import K_SUBSTEPS, Y_NAMES
 from flap_ema.model import EmaModel
 from flap_ema.parameters import PARAMETERS
@@ -165,6 +165,7 @@ class EMA(Guarded, Fmi2Slave):
         self.phase = "terminated"
 
     def do_step(self, current_time, step_size):
+        keep_thread_state()
         why = step_problem(self.phase, current_time, step_size, self.t_stop, self.inputs)
         if why:  # fmi2Discard with the reason: the kernel would hang on a NaN step, or step a model not set up
             self.log(f"fmi2DoStep refused: {why}", Fmi2Status.discard)

@@ -6,7 +6,7 @@ import pickle
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
-from flap_linkage.guards import Guarded, never_raise, step_problem
+from flap_linkage.guards import Guarded, keep_thread_state, never_raise, step_problem
 from flap_linkage.integrator import ST_EVALS, ST_ONSETS, ST_REJECTS, ST_STEPS, ST_STIFF_STEPS
 from flap_linkage.model import OUTPUT_NAMES, LinkageModel
 from flap_linkage.parameters import TABLE
@@ -166,6 +166,7 @@ class Linkage(Guarded, Fmi2Slave):
         self.phase = "terminated"
 
     def do_step(self, current_time, step_size):
+        keep_thread_state()
         why = step_problem(self.phase, current_time, step_size, self._t_stop, self._u)
         if why:  # fmi2Discard with the reason, instead of stepping a model that is not set up
             self.log(f"fmi2DoStep refused: {why}", Fmi2Status.discard)

@@ -4,11 +4,14 @@ fmubuild ships this file into every FMU package as `guards.py` (as fmu_numba_cac
 as `numba_cache.py`), so that each FMU stays self-contained; the EMA and linkage adapters import
 it from their package (`from flap_ema.guards import ...`).  A slave class takes `Guarded` as a
 mixin, keeps its FMI life-cycle state in `self.phase` ("instantiated", "initialization",
-"stepping", "terminated") and is wrapped by `never_raise` after its definition.
+"stepping", "terminated") and is wrapped by `never_raise` after its definition; its do_step
+calls `keep_thread_state` first.
 """
 
+import ctypes
 import functools
 import math
+import threading
 
 from pythonfmu.enums import Fmi2Status
 
@@ -30,6 +33,23 @@ def step_problem(phase: str, t: float, h: float, t_stop: float, inputs: dict) ->
     if not all(map(math.isfinite, inputs.values())):
         return f"input(s) not finite: {', '.join(n for n, v in inputs.items() if not math.isfinite(v))}"
     return None
+
+
+_THREADS = set()  # threads whose Python thread state is kept
+
+
+def keep_thread_state() -> None:
+    """Keep the calling thread's Python thread state from one FMI call to the next.
+
+    pythonfmu wraps every call in PyGILState_Ensure/Release.  On a thread that Python did not start
+    (libcosim's and Ecos's workers) that creates and destroys a thread state per call: in libcosim
+    the coupled system spent 2.5x the CPU time per step (docs/performance.md).  One Ensure that is
+    never released keeps the state; the GIL is still released at the end of every call.
+    """
+    ident = threading.get_ident()
+    if ident not in _THREADS:
+        _THREADS.add(ident)
+        ctypes.pythonapi.PyGILState_Ensure()
 
 
 class Guarded:
