@@ -5,7 +5,8 @@ Member k of every case uses row k of one unit sample (flapcosim.uncertain), so m
 cases by their index: a claim is checked on member k's cases together, a cell against member k's
 ideal.  The members are sweep points (flapcosim.sweep.run_point), run on local processes or a Dask
 cluster, into DIR/ensemble/<case>/m<k>/, and `--resume` reuses those already done with the same
-resolved scenario.  The nominal runs (`ours`) are the report's own, unchanged.
+resolved scenario.  SIGINT / SIGTERM stop the members in flight at their macro step (sweep.py) and
+the report with them (exit 130 / 143).  The nominal runs (`ours`) are the report's own, unchanged.
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, SimulationError
+from . import interrupt
+from .errors import InputError, Interrupted, SimulationError
 
 HOLDS, FAILS = 0.9, 0.1  # the verdict thresholds on the share of members in which a claim holds
 PREFIXES = (8, 16, 32)  # convergence: the verdicts over the first N members (Sobol prefixes are designs too)
@@ -206,6 +208,11 @@ def run_ensemble(names: list[str], out: Path, n: int, seed: int | None, uncertai
     t0 = time.perf_counter()
     jobs, fmu_files = member_jobs(names, unc, path.resolve(), n, out, stop_time)
     rows = run_members(jobs, fmu_files, workers, scheduler, resume)
+    sig = interrupt.received()
+    if sig is not None:  # the members in flight stopped at their macro step; --resume runs them again
+        finished = sum(r["status"] != "interrupted" for r in rows.values())
+        raise Interrupted(f"report interrupted by {interrupt.name(sig)}: {finished} of {len(jobs)} ensemble member "
+                          f"runs finished (kept in {out / FOLDER}; --resume continues)", sig)
     cells = [c for c in CELLS if c.case in names and (not c.ideal or c.ideal in names)]
     band_keys = sorted({(c, s) for _, _, cases, sigs, _ in FIGURES for c in cases for s in sigs if c in names})
     values, claims, bands, failed = judge(jobs, rows, n, cells, band_keys)

@@ -11,8 +11,9 @@ DIR/plots/*.png      with --plot
 
 A point that fails is recorded with its error and the others go on; the exit
 code is 1 if any point failed.  SIGINT or SIGTERM stops the points in flight at
-their current macro step (status "interrupted"), writes the summary with every
-finished point and exits 130 / 143; --resume then runs what is left.  The file format is in sweep_file.py and
+their current macro step (status "interrupted"), on local workers (pool.py) and
+on a Dask cluster (sweep_dask.py) alike, writes the summary with every finished
+point and exits 130 / 143; --resume then runs what is left.  The file format is in sweep_file.py and
 docs/sweeps.md.
 """
 
@@ -201,8 +202,6 @@ def _run(a) -> int:
             if time.monotonic() - written >= 1.0:
                 write_summary(out / "summary.csv", sweep, rows)
                 written = time.monotonic()
-            if interrupt.received() is not None and a.scheduler:
-                break  # local workers stop and report their points (pool.py); Dask's go on, unwatched
     finally:
         bar.close()
         write_summary(out / "summary.csv", sweep, rows)

@@ -14,6 +14,14 @@ interpreter teardown and a forked copy of a multi-threaded Dask worker is not
 safe.  A child that dies fails its point; the next point starts a new one.
 The point's files (timeseries.csv, run.json) and summary row come back with the
 task's result; the coordinator writes them into DIR/points/<id>/.
+
+SIGINT or SIGTERM to the coordinator (interrupt.py) stops the sweep within
+seconds, as on local workers: it tells every worker (`Client.run`) to pass the
+signal on to the point processes of this sweep, whose runs stop at their
+macro step and come back as "interrupted" rows with their files; points not
+started are cancelled, or, if one starts all the same, come back as None
+without running.  A point process that was signalled is ended afterwards (its
+stop flag stays set).
 """
 
 from __future__ import annotations
@@ -21,10 +29,13 @@ from __future__ import annotations
 import copy
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
 import threading
+import time
+import uuid
 from pathlib import Path
 
 from .errors import InputError
@@ -49,19 +60,44 @@ def _materialise(sha256: str, filename: str, blob: bytes) -> Path:
 # under their name, would be reused by a newer FMU of the same name.
 _local = threading.local()
 
+# The sweeps stopped by a signal (their tokens) and, per sweep, the point processes running one of its
+# points: `_stop_points` reaches them from the worker's event loop, the tasks run in its threads.
+_lock = threading.Lock()
+_stopped: set[str] = set()
+_running: dict[str, set] = {}
+
 
 def _point_process(fmu_hashes: frozenset) -> subprocess.Popen:
     proc = getattr(_local, "proc", None)
     if proc is not None and proc.poll() is None and proc.fmu_hashes != fmu_hashes:
-        proc.stdin.close()  # it ends with os._exit at the end of its input
-        proc.wait()
+        _end(proc)
     if proc is None or proc.poll() is not None:
         log = tempfile.TemporaryFile(mode="w+")
         proc = subprocess.Popen([sys.executable, "-m", "flapcosim.sweep_dask"], stdin=subprocess.PIPE,
                                 stdout=subprocess.PIPE, stderr=log, text=True)
         proc.log, proc.fmu_hashes = log, fmu_hashes
+        proc.stdout.readline()  # ready: from now on a signal asks it to stop (empty if it died on start)
         _local.proc = proc
     return proc
+
+
+def _end(proc: subprocess.Popen) -> None:
+    proc.stdin.close()  # it ends with os._exit at the end of its input
+    proc.wait()
+    _local.proc = None
+
+
+def _stop_points(token: str, signum: int) -> int:
+    """On a Dask worker (Client.run): stop the points of sweep `token`; returns how many were running."""
+    with _lock:
+        _stopped.add(token)
+        procs = set(_running.get(token, ()))
+    for proc in procs:
+        try:
+            proc.send_signal(signum)
+        except ProcessLookupError:
+            pass
+    return len(procs)
 
 
 def _last_line(log) -> str:
@@ -72,10 +108,13 @@ def _last_line(log) -> str:
     return lines[-1] if lines else "no output"
 
 
-def run_point_remote(job: dict, fmus: list) -> tuple[dict, dict]:
-    """On a Dask worker: run one point in the point process; return its summary row and files."""
+def run_point_remote(job: dict, fmus: list, token: str = "") -> tuple[dict, dict] | None:
+    """On a Dask worker: run one point in the point process; return its summary row and files, or None
+    if sweep `token` was stopped before the point started."""
     from .sweep import make_row
 
+    if token in _stopped:
+        return None
     job = copy.deepcopy(job)
     for inst, sha256, filename, blob in fmus:
         if inst in job["data"]["fmus"]:  # a report's ensemble sends one set of FMUs for cases with fewer
@@ -83,18 +122,27 @@ def run_point_remote(job: dict, fmus: list) -> tuple[dict, dict]:
     with tempfile.TemporaryDirectory(prefix="flapcosim-point-") as tmp:
         job["out"] = str(Path(tmp) / "point")
         proc = _point_process(frozenset(sha256 for _, sha256, _, _ in fmus))
+        with _lock:
+            if token in _stopped:
+                return None
+            _running.setdefault(token, set()).add(proc)
         try:
             proc.stdin.write(json.dumps(job) + "\n")
             proc.stdin.flush()
             reply = proc.stdout.readline()
         except BrokenPipeError:
             reply = ""
+        finally:
+            with _lock:
+                _running.get(token, set()).discard(proc)
         if reply:
             row = json.loads(reply)
         else:  # it died (a crash inside an FMU?): this point fails, the next one gets a new process
             code = proc.wait()
             row = make_row(job, {}, "failed", f"the point's process died (exit code {code}): {_last_line(proc.log)}",
                            None)
+        if token in _stopped and proc.poll() is None:
+            _end(proc)  # it may have been signalled: its stop flag is set for good
         out = Path(job["out"])
         files = {f.name: f.read_bytes() for f in out.iterdir()} if out.is_dir() else {}
     return row, files
@@ -127,25 +175,70 @@ def run_dask(address: str, jobs: list[dict], fmu_files: dict):
     return _results(client, jobs, fmu_files)
 
 
-def _results(client, jobs: list[dict], fmu_files: dict):
-    from distributed import as_completed
+# after a signal: how long the points in flight have to come back (they stop at their macro step)
+STOP_GRACE = 10.0
 
+
+def _results(client, jobs: list[dict], fmu_files: dict):
+    from distributed import wait
+
+    from . import interrupt
     from .sweep import make_row
 
+    token = uuid.uuid4().hex
     with client:
         # on every worker: a copy held by one worker only dies with it, and every point with the copy
         fmus = [[inst, sha, Path(path).name, client.scatter(Path(path).read_bytes(), hash=False, broadcast=True)]
                 for inst, (path, sha) in fmu_files.items()]
-        futures = {client.submit(run_point_remote, job, fmus, key=f"flapcosim-{job['id']}-{job['hash']}-{os.getpid()}"): i
+        futures = {client.submit(run_point_remote, job, fmus, token, key=f"flapcosim-{job['id']}-{job['hash']}-{token}"): i
                    for i, job in enumerate(jobs)}
-        for fut in as_completed(futures):
-            i = futures[fut]
+        pending, deadline = set(futures), None
+        while pending:
+            if deadline is None and interrupt.received() is not None:
+                deadline = time.monotonic() + STOP_GRACE
+                pending = _stop(client, token, interrupt.received(), pending)
+            elif deadline is not None and time.monotonic() > deadline:  # a point stuck in an FMU call
+                _give_up(client, token, pending)
+                return
             try:
-                row, files = fut.result()
-            except Exception as e:  # the task itself failed (e.g. KilledWorker): record it, the others go on
-                row, files = make_row(jobs[i], {}, "failed", f"Dask task: {type(e).__name__}: {e}", None), {}
-            _write_point(Path(jobs[i]["out"]), files)
-            yield i, row
+                done, pending = wait(pending, timeout=0.2, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                continue
+            for fut in done:
+                i = futures[fut]
+                if fut.cancelled():
+                    continue
+                try:
+                    result = fut.result()
+                except Exception as e:  # the task itself failed (e.g. KilledWorker): record it, the others go on
+                    result = make_row(jobs[i], {}, "failed", f"Dask task: {type(e).__name__}: {e}", None), {}
+                if result is None:  # stopped before it started: not run
+                    continue
+                row, files = result
+                _write_point(Path(jobs[i]["out"]), files)
+                yield i, row
+
+
+def _give_up(client, token: str, pending: set) -> None:
+    """The points that did not stop within STOP_GRACE: killed (not recorded) and cancelled."""
+    try:
+        client.run(_stop_points, token, signal.SIGKILL)
+    except Exception:  # a worker that cannot be reached: its points end with the client
+        pass
+    client.cancel(list(pending))
+
+
+def _stop(client, token: str, signum: int, pending: set) -> set:
+    """Pass the signal on to the points of this sweep in flight; cancel the others.  Returns the
+    futures still to wait for."""
+    try:
+        client.run(_stop_points, token, signum)
+        running = {key for keys in client.processing().values() for key in keys}
+    except Exception:  # a worker that cannot be reached: its points are given up with the client
+        running = set()
+    queued = [f for f in pending if f.key not in running]
+    client.cancel(queued)
+    return pending - set(queued)
 
 
 def _write_point(out: Path, files: dict) -> None:
@@ -163,18 +256,25 @@ def _serve() -> None:
     with each summary row on stdout; end with os._exit when stdin closes (the Dask worker ended)."""
     import traceback
 
+    from .interrupt import stop_on_signals
+
     reply = os.fdopen(os.dup(1), "w")
     os.dup2(2, 1)  # whatever an FMU prints goes to stderr, not into the replies
     code = 0
-    try:
-        from .sweep import run_point
+    # for its whole life: a signal from the Dask worker asks the point to stop at its macro step, and
+    # one between points must not kill it (its point would read as a crash)
+    with stop_on_signals():
+        try:
+            from .sweep import run_point
 
-        for line in sys.stdin:
-            reply.write(json.dumps(run_point(json.loads(line))) + "\n")
+            reply.write("ready\n")
             reply.flush()
-    except BaseException:  # reported on stderr, whose last line the task records; the exit code says it failed
-        traceback.print_exc()
-        code = 1
+            for line in sys.stdin:
+                reply.write(json.dumps(run_point(json.loads(line))) + "\n")
+                reply.flush()
+        except BaseException:  # reported on stderr, whose last line the task records; the exit code says it failed
+            traceback.print_exc()
+            code = 1
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)

@@ -1,6 +1,10 @@
 """`flapcosim report paper --ensemble N`: members on a real Dask cluster and on local workers, resumed."""
 
 import json
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -8,7 +12,7 @@ import pytest
 from flapcosim.paper_cases import alpha_rms
 from flapcosim.uncertain import parse
 
-from sweep_helpers import ROOT, flapcosim
+from sweep_helpers import ROOT, flapcosim, one_point_per_worker, run_status, stopped_within, wait_for
 
 UNCERTAIN = ROOT / "scenarios" / "paper" / "uncertain.toml"
 
@@ -95,3 +99,34 @@ def test_ensemble_bad_input_is_exit_2(tmp_path):
     assert f'{bad}: uncertain."linkage.joint1.clearance": fraction must be in (0, 1)' in r.stderr
     r = flapcosim("report", "paper", "--cases", "s54_ideal_drive_j1", "--seed", "3", "--out", tmp_path / "r")
     assert r.returncode == 2 and "--seed applies to --ensemble N only" in r.stderr
+
+
+def test_a_signalled_ensemble_report_on_dask_keeps_finished_members_and_resumes(tmp_path, dask_cluster, paper_fmus):
+    """SIGTERM while members run on the cluster: stopped within seconds, 143, the finished members kept,
+    the others interrupted at their macro step (not failed), no report; --resume runs only those."""
+    out = tmp_path / "report"
+    # 4 members of the ideal linkage: runs of about 2 s on the cluster's 2 workers
+    args = [sys.executable, "-m", "flapcosim", "report", "paper", "--cases", "s54_ideal_drive_ideal", "--stop-time",
+            "2", "--ensemble", "4", "--scheduler", dask_cluster["address"], "--workers", "1", "--no-figures",
+            "--out", str(out)]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    members = [out / "ensemble" / "s54_ideal_drive_ideal" / f"m{k:03d}" / "run.json" for k in range(4)]
+    wait_for(lambda: sum(run_status(m) == "ok" for m in members) == 2, proc, 300, "two members")
+    wait_for(lambda: one_point_per_worker(dask_cluster["address"]), proc, 60, "the other two, one per worker")
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    err = stopped_within(proc, 8)
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines()[-1] == (f"flapcosim: report interrupted by SIGTERM: 2 of 4 ensemble member runs "
+                                            f"finished (kept in {out / 'ensemble'}; --resume continues)")
+    assert "failed" not in err and "died" not in err
+    statuses = sorted(run_status(m) for m in members)
+    assert statuses == ["interrupted", "interrupted", "ok", "ok"]
+    assert not (out / "report.md").exists()
+    kept = {m: m.stat().st_mtime_ns for m in members if run_status(m) == "ok"}
+
+    again = subprocess.run(args + ["--resume"], capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    assert "4 ensemble member runs (2 already done)" in again.stderr
+    assert {m: m.stat().st_mtime_ns for m in kept} == kept  # none ran twice
+    assert all(run_status(m) == "ok" for m in members) and (out / "report.md").is_file()
