@@ -190,8 +190,8 @@ def _results(client, jobs: list[dict], fmu_files: dict):
         # on every worker: a copy held by one worker only dies with it, and every point with the copy
         fmus = [[inst, sha, Path(path).name, client.scatter(Path(path).read_bytes(), hash=False, broadcast=True)]
                 for inst, (path, sha) in fmu_files.items()]
-        futures = {client.submit(run_point_remote, job, fmus, token, key=f"flapcosim-{job['id']}-{job['hash']}-{token}"): i
-                   for i, job in enumerate(jobs)}
+        futures = {client.submit(run_point_remote, job, fmus, token,
+                                 key=f"flapcosim-{job['id']}-{job['hash']}-{token}"): i for i, job in enumerate(jobs)}
         pending, deadline = set(futures), None
         while pending:
             if deadline is None and interrupt.received() is not None:

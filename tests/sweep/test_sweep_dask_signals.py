@@ -80,3 +80,45 @@ def test_a_signalled_dask_sweep_does_not_start_the_points_left(tmp_path, dask_cl
             r["id"] for r in rows if r["status"] == "interrupted")
         wait_for(lambda: not any(client.processing().values()), None, 15, "the cluster idle")  # nothing left on it
 
+
+
+HANGING = """
+extends = "{root}/scenarios/demo/two_mass.toml"
+name = "hanging_sweep"
+[experiment]
+stop = 1.0
+[fmus.mass]
+fmu = "{fmu}"
+[fmus.mass.parameters]
+fault_at = 0.5
+[sweep]
+mode = "zip"
+[sweep.parameters]
+"mass.fault" = ["none", "hang", "none"]
+"""
+
+
+def test_a_point_stuck_in_an_fmu_call_is_given_up_after_the_grace_and_its_worker_freed(tmp_path, faulty_fmu,
+                                                                                         dask_cluster):
+    """Not isolated, a hung doStep cannot stop at its macro step: 10 s (STOP_GRACE) after the signal the
+    sweep kills that point's process on its worker, leaves the point `not run` and exits 143."""
+    from distributed import Client
+
+    from sweep_helpers import ROOT
+
+    path = tmp_path / "h.toml"
+    path.write_text(HANGING.format(root=ROOT.as_posix(), fmu=faulty_fmu.as_posix()))
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "flapcosim", "sweep", str(path), "--out", str(out),
+                             "--scheduler", dask_cluster["address"], "--quiet"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    wait_for(lambda: [run_status(out / "points" / p / "run.json") for p in ("p000", "p002")] == ["ok", "ok"], proc,
+             120, "the two good points")
+    time.sleep(1.0)  # the hanging point sleeps in its doStep by now
+    proc.send_signal(signal.SIGTERM)
+    err = stopped_within(proc, 20)
+    assert proc.returncode == 143, err
+    assert [r["status"] for r in read_summary(out / "summary.csv")] == ["ok", "not run", "ok"]
+    assert not (out / "points" / "p001").exists()
+    with Client(dask_cluster["address"], timeout=30) as client:  # its worker is free again
+        wait_for(lambda: not any(client.processing().values()), None, 15, "the cluster idle")
