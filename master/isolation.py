@@ -13,10 +13,12 @@ fmpy's remoting does not fit: it serves Windows FMUs to Linux through wine (and
 the reverse) over TCP, one round trip per FMI call, and has no call timeout.
 
 Per macro step the master calls set inputs, doStep and get outputs on each
-slave, about ten FMI calls on the paper system.  To keep that cheap the proxy
-batches: writes of input ports are held until the next request, and the reply
-to a doStep carries the outputs of every port the master reads, so a step
-costs one round trip (two for a slave whose outputs depend on its inputs).
+slave, seven FMI calls on the paper system.  To keep that cheap the proxy
+batches: writes of input ports and the doStep are held until the next read,
+whose request carries them and a read of every port the master reads, so a
+step costs one round trip per slave, even for a slave whose outputs depend on
+the inputs it is given again after its step.  The master and its instance
+processes share one core for the life of the instances (affinity.py).
 Requests and replies are pickled frames over two pipes.  The child records
 the index of the call it is in, within the current batch, in a shared word
 (a memfd), so that the master can name the call that crashed or hung.
@@ -35,6 +37,7 @@ import sys
 
 import numpy as np
 
+from .affinity import one_core
 from .errors import FlapcosimError, SimulationError
 
 _HEADER = struct.Struct("<I")
@@ -95,13 +98,25 @@ class IsolatedSlave:
         self.time = None
         self._log = log
         self._timeout = call_timeout
-        self._pending: list[tuple] = []  # input writes held until the next request
+        self._pending: list[tuple] = []  # input writes and a doStep held until the next request
+        self._step_held = False  # a doStep is among them
         self._epoch = 0  # bumped by every write and call: cached port values are valid within one epoch
         self._inputs_epoch = 0  # bumped by calls that may change inputs other than through the ports
-        self._read_ports: dict[int, _Port] = {}  # ports the master reads: their values come with each doStep
+        self._read_ports: dict[int, _Port] = {}  # ports the master reads: each request that reads gets them all
         self._n_ports = 0
         self._dead: str | None = None  # why the child is gone
         self._proc = None
+        self._req = self._rep = -1
+        one_core.take()  # before the process starts: it inherits the core
+        self._pinned = True
+        try:
+            self._start(info, log is not None)
+        except BaseException:
+            self._kill()
+            self._unpin()
+            raise
+
+    def _start(self, info, logging: bool) -> None:
         req_r, self._req = os.pipe()
         self._rep, rep_w = os.pipe()
         shm = os.memfd_create("flapcosim-isolation")
@@ -114,24 +129,22 @@ class IsolatedSlave:
         finally:
             for fd in (req_r, rep_w, shm):
                 os.close(fd)
-        try:
-            # the child's own start (Python, numpy, fmpy) is not an FMI call: no call_timeout for it
-            if _read_frame(self._rep) is None:
-                self._dead = f"its process died {self._exit_status()}"
-                raise SimulationError(f"instance '{name}': fmi2Instantiate: the FMU's process died on start "
-                                      f"{self._exit_status()}")
-            self._request([("instantiate", name, str(info.path), log is not None)])
-        except BaseException:
-            self._kill()
-            raise
+        # the child's own start (Python, numpy, fmpy) is not an FMI call: no call_timeout for it
+        if _read_frame(self._rep) is None:
+            self._dead = f"its process died {self._exit_status()}"
+            raise SimulationError(f"instance '{self.name}': fmi2Instantiate: the FMU's process died on start "
+                                  f"{self._exit_status()}")
+        self._request([("instantiate", self.name, str(info.path), logging)])
 
     # -- the round trip ------------------------------------------------------------
     def _request(self, ops: list[tuple]) -> list:
-        if self._dead:
-            raise SimulationError(f"instance '{self.name}': {_fmi_name(ops[0])}: {self._dead}", self.time)
         if self._pending:
             ops = self._pending + ops
             self._pending = []
+        self._step_held = False
+        if self._dead:
+            call = next((op for op in ops if op[0] == "step"), ops[-1])  # a held step, or what was asked
+            raise SimulationError(f"instance '{self.name}': {_fmi_name(call)}: {self._dead}", self.time)
         _INDEX.pack_into(self._index, 0, -1)
         try:
             _write_frame(self._req, pickle.dumps(ops, pickle.HIGHEST_PROTOCOL))
@@ -183,6 +196,11 @@ class IsolatedSlave:
                 return f"(signal {-code})"
         return f"(exit code {code})"
 
+    def _unpin(self):
+        if self._pinned:
+            self._pinned = False
+            one_core.give_back()
+
     def _kill(self):
         if self._proc is not None and self._proc.poll() is None:
             self._proc.kill()
@@ -191,10 +209,8 @@ class IsolatedSlave:
 
     def _close(self):
         for fd in (self._req, self._rep):
-            try:
+            if fd >= 0:
                 os.close(fd)
-            except OSError:
-                pass
         self._req = self._rep = -1
 
     def _call(self, name: str, *args):
@@ -226,6 +242,7 @@ class IsolatedSlave:
             self._proc.kill()
             self._proc.wait()
         self._proc = None
+        self._unpin()
 
     # -- hot path ------------------------------------------------------------------
     def real_port(self, vrs: list[int], buffer: np.ndarray) -> "_Port":
@@ -237,13 +254,25 @@ class IsolatedSlave:
         return port
 
     def do_step(self, t: float, h: float):
+        """Held, like the input writes, for the next request: the read of the outputs that follows
+        (algorithm.py reads every slave's outputs within the macro step it steps) takes the step
+        with it, and a feed-through slave's new inputs too, so that a slave costs one round trip
+        per step.  A slave whose outputs the master does not read steps at once."""
+        if self._step_held:
+            self._fetch()  # one step at a time: its failure belongs to its own macro step
         self.time = t
         self._epoch += 1
+        self._pending.append(("step", t, h))
+        self._step_held = True
+        if not self._read_ports:
+            self._fetch()
+
+    def _fetch(self) -> None:
+        """Send what is held, with a read of every port the master reads."""
         reads = list(self._read_ports.values())
-        values = self._request([("step", t, h)] + [("get", p.id) for p in reads])
+        values = self._request([("get", p.id) for p in reads])
         for port, data in zip(reads, values[len(values) - len(reads):]):
             port.cache(data)
-        return values[len(values) - len(reads) - 1]  # what fmi.Slave.do_step returned
 
     def __getattr__(self, name: str):
         """Every other method of fmi.Slave (initialisation, terminate, set_value, get_values, reset,
@@ -276,7 +305,7 @@ class _Port:
         s = self.slave
         if self.n and self._epoch != s._epoch:
             s._read_ports[self.id] = self
-            self.cache(s._request([("get", self.id)])[-1])
+            s._fetch()
         return self.values
 
     def write(self):

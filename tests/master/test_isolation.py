@@ -229,3 +229,71 @@ def test_fmu_state_calls_work_through_the_proxy(oscillator):
         assert s.get_values("Real", [info.variables["x"].vr]) == [after]
     finally:
         s.free()
+
+
+def test_the_paper_system_isolated_takes_one_round_trip_per_instance_and_macro_step(project_fmu):
+    """The proxy holds writes and the doStep until the read that follows: the EMA's inputs, step and
+    outputs go in one request, and so do the linkage's step and the feed-through exchange after it
+    (its new input, then its rod force)."""
+    from flapcosim.algorithm import Coupling
+    from flapcosim.isolation import IsolatedSlave
+    from flapcosim.system import describe, instantiate
+
+    system = describe(load(ROOT / "scenarios" / "paper" / "s54_ema_ideal.toml", isolate=True))
+    requests = []
+    try:
+        instantiate(system)
+        assert all(isinstance(s, IsolatedSlave) for s in system.slaves.values())
+        coupling = Coupling(system)
+        for s in system.slaves.values():
+            s.enter_initialization_mode()
+        coupling.exchange(0.0)
+        coupling.set_initial_inputs(0.0)
+        coupling.exchange(0.0)
+        for s in system.slaves.values():
+            s.exit_initialization_mode()
+        coupling.exchange(0.0)
+        coupling.macro_step(0)
+        for s in system.slaves.values():  # count the real requests from here on
+            request = s._request
+            s._request = lambda ops, s=s, request=request: requests.append((s.name, s._pending + ops)) or request(ops)
+        for n in range(1, 21):
+            coupling.macro_step(n)
+        stepping = list(requests)  # not the frees
+    finally:
+        system.free()
+    assert sorted(name for name, _ in stepping) == ["ema"] * 20 + ["linkage"] * 20
+    linkage = [[op[0] for op in ops] for name, ops in stepping if name == "linkage"]
+    assert all(kinds == ["set", "step", "set", "get"] for kinds in linkage), linkage[0]
+
+
+def test_an_isolated_system_shares_one_core_and_gives_it_back(tmp_path, monkeypatch, oscillator):
+    """The master's thread and its instance processes on one core while the system lives, the thread's
+    own affinity back after; a run started while another holds a core takes another one."""
+    import tempfile
+
+    from flapcosim.system import describe, instantiate
+
+    cpus = os.sched_getaffinity(0)
+    if len(cpus) < 2:
+        pytest.skip("one core: nothing to pin")
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # this test's core locks, not the machine's
+    path = ROOT / "scenarios" / "demo" / "two_mass.toml"
+    system = describe(load(path, isolate=True))
+    # another run first (started from a pinned thread it would inherit that thread's core)
+    other = subprocess.Popen([sys.executable, "-m", "flapcosim", "run", path, "--out", tmp_path / "out", "--quiet",
+                              "--isolate", "--stop-time", "600"], stderr=subprocess.PIPE, text=True,
+                             env={**os.environ, "TMPDIR": str(tmp_path)})
+    try:
+        assert _wait_for(lambda: len(_children(other.pid)) == 2), "the other run's instances did not start"
+        theirs = {frozenset(os.sched_getaffinity(pid)) for pid in [other.pid, *_children(other.pid)]}
+        assert len(theirs) == 1 and len(next(iter(theirs))) == 1
+        instantiate(system)
+        core = os.sched_getaffinity(0)
+        assert len(core) == 1 and core <= cpus and frozenset(core) not in theirs
+        assert [os.sched_getaffinity(s._proc.pid) for s in system.slaves.values()] == [core, core]
+    finally:
+        other.kill()
+        other.wait()
+        system.free()
+    assert os.sched_getaffinity(0) == cpus
