@@ -105,9 +105,9 @@ def test_a_signalled_ensemble_report_on_dask_keeps_finished_members_and_resumes(
     """SIGTERM while members run on the cluster: stopped within seconds, 143, the finished members kept,
     the others interrupted at their macro step (not failed), no report; --resume runs only those."""
     out = tmp_path / "report"
-    # 4 members of the ideal linkage: runs of about 2 s on the cluster's 2 workers
+    # 4 members of the ideal linkage: runs of about 3 s on the cluster's 2 workers
     args = [sys.executable, "-m", "flapcosim", "report", "paper", "--cases", "s54_ideal_drive_ideal", "--stop-time",
-            "2", "--ensemble", "4", "--scheduler", dask_cluster["address"], "--workers", "1", "--no-figures",
+            "3", "--ensemble", "4", "--scheduler", dask_cluster["address"], "--workers", "1", "--no-figures",
             "--out", str(out)]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     members = [out / "ensemble" / "s54_ideal_drive_ideal" / f"m{k:03d}" / "run.json" for k in range(4)]
@@ -117,16 +117,18 @@ def test_a_signalled_ensemble_report_on_dask_keeps_finished_members_and_resumes(
     proc.send_signal(signal.SIGTERM)
     err = stopped_within(proc, 8)
     assert proc.returncode == 143, err
-    assert err.strip().splitlines()[-1] == (f"flapcosim: report interrupted by SIGTERM: 2 of 4 ensemble member runs "
-                                            f"finished (kept in {out / 'ensemble'}; --resume continues)")
+    # the third member started when the first ended, and may have ended too before the signal
+    finished = sum(run_status(m) == "ok" for m in members)
+    assert finished in (2, 3)
+    assert err.strip().splitlines()[-1] == (f"flapcosim: report interrupted by SIGTERM: {finished} of 4 ensemble member "
+                                            f"runs finished (kept in {out / 'ensemble'}; --resume continues)")
     assert "failed" not in err and "died" not in err
-    statuses = sorted(run_status(m) for m in members)
-    assert statuses == ["interrupted", "interrupted", "ok", "ok"]
+    assert sorted(run_status(m) for m in members) == ["interrupted"] * (4 - finished) + ["ok"] * finished
     assert not (out / "report.md").exists()
     kept = {m: m.stat().st_mtime_ns for m in members if run_status(m) == "ok"}
 
     again = subprocess.run(args + ["--resume"], capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr
-    assert "4 ensemble member runs (2 already done)" in again.stderr
+    assert f"4 ensemble member runs ({finished} already done)" in again.stderr
     assert {m: m.stat().st_mtime_ns for m in kept} == kept  # none ran twice
     assert all(run_status(m) == "ok" for m in members) and (out / "report.md").is_file()
