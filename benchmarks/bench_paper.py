@@ -37,9 +37,14 @@ DEFAULT_CASES = "s54_ema_ideal,s54_ema_j1,s54_ema_j1234,table4_2hz,table5_1hz,s5
 def child(case_file: str, stop_time: float | None) -> dict:
     """Run one case in this process with timers around every FMU call; returns the figures."""
     t_import = time.perf_counter()
-    from flapcosim.cosim import fmi
-    from flapcosim.cosim.runner import run_scenario
-    from flapcosim.cosim.scenario_files import load
+    try:  # the package's layout since issue 16; --against an older revision runs this in its flat one
+        from flapcosim.cosim import fmi
+        from flapcosim.cosim.runner import run_scenario
+        from flapcosim.cosim.scenario_files import load
+    except ImportError:
+        from flapcosim import fmi
+        from flapcosim.runner import run_scenario
+        from flapcosim.scenario import load
 
     inside: dict[str, float] = {}  # instance -> time inside its calls while stepping
     loading: dict[str, float] = {}  # instance -> time to instantiate and initialise it
