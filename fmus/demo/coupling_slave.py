@@ -5,6 +5,7 @@ import math
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 
+from flap_demo_coupling.guards import keep_thread_state  # libcosim's and Ecos's threads: guards.py
 from flap_demo_coupling.oscillator import HeldInputStep, coupling_force, coupling_matrices
 
 UNITS = {"m": "kg", "k": "N/m", "d": "N.s/m", "kc": "N/m", "dc": "N.s/m", "x0": "m", "v0": "m/s",
@@ -50,6 +51,7 @@ class OscillatorCoupling(Fmi2Slave):
         self.x, self.v = self.x0, self.v0
 
     def do_step(self, current_time, step_size):
+        keep_thread_state()
         self.x, self.v = self._step(np.array([self.x, self.v]), [self.x1, self.v1], step_size)
         return True
 

@@ -6,6 +6,7 @@ import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 from pythonfmu.enums import Fmi2Status
 
+from flap_demo_mass.guards import keep_thread_state  # libcosim's and Ecos's threads: guards.py
 from flap_demo_mass.oscillator import HeldInputStep, mass_matrices
 
 UNITS = {"m": "kg", "k": "N/m", "d": "N.s/m", "x0": "m", "v0": "m/s", "fail_at": "s",
@@ -42,6 +43,7 @@ class OscillatorMass(Fmi2Slave):
         self.x, self.v = self.x0, self.v0
 
     def do_step(self, current_time, step_size):
+        keep_thread_state()
         if 0.0 <= self.fail_at <= current_time:
             self.log(f"failing on purpose at t={current_time:g} (fail_at)", Fmi2Status.error)
             raise RuntimeError(f"injected failure at t={current_time}")

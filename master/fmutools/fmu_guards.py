@@ -44,12 +44,15 @@ def keep_thread_state() -> None:
     pythonfmu wraps every call in PyGILState_Ensure/Release.  On a thread that Python did not start
     (libcosim's and Ecos's workers) that creates and destroys a thread state per call: in libcosim
     the coupled system spent 2.5x the CPU time per step (docs/performance.md).  One Ensure that is
-    never released keeps the state; the GIL is still released at the end of every call.
+    never released keeps the state; the GIL is still released at the end of every call.  A thread
+    that Python started (a Python host's, the master's) keeps its own state anyway: it is left as
+    it is (threading knows such a foreign thread only as a _DummyThread).
     """
     ident = threading.get_ident()
     if ident not in _THREADS:
         _THREADS.add(ident)
-        ctypes.pythonapi.PyGILState_Ensure()
+        if isinstance(threading.current_thread(), threading._DummyThread):
+            ctypes.pythonapi.PyGILState_Ensure()
 
 
 class Guarded:
