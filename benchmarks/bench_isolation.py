@@ -43,15 +43,7 @@ def per_step(path: str, isolate: bool, steps: int, only: str | None = None, pin:
     try:
         instantiate(system)
         coupling = Coupling(system)
-        t = sc.experiment.start
-        for s in system.slaves.values():
-            s.enter_initialization_mode()
-        coupling.exchange(t)
-        coupling.set_initial_inputs(t)
-        coupling.exchange(t)
-        for s in system.slaves.values():
-            s.exit_initialization_mode()
-        coupling.exchange(t)
+        coupling.initialize(sc.experiment.start)
         coupling.macro_step(0)
         pids = [os.getpid()] + [s._proc.pid for s in system.slaves.values() if isinstance(s, isolation.IsolatedSlave)]
         cpu0 = sum(map(cpu_ns, pids))

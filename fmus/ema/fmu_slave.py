@@ -11,7 +11,7 @@ import pickle
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
-from flap_ema.guards import Guarded, keep_thread_state, never_raise, step_problem
+from flap_ema.guards import Guarded, WholePorts, keep_thread_state, never_raise, step_problem
 from flap_ema.kernel import K_SUBSTEPS, Y_NAMES
 from flap_ema.model import EmaModel
 from flap_ema.parameters import PARAMETERS
@@ -46,7 +46,7 @@ SAMPLED_INPUTS = ("position_command", "rod_position")
 NOMINALS = {"nut_velocity": 0.1, "nut_position": 0.01}
 
 
-class EMA(Guarded, Fmi2Slave):
+class EMA(Guarded, WholePorts, Fmi2Slave):
     author = "flapcosim"
     description = "Direct-drive EMA: PMSM (id=0), position/speed/current cascade, SVPWM inverter, roller screw, anchorage"
 
@@ -103,38 +103,14 @@ class EMA(Guarded, Fmi2Slave):
         if self._settable("inverter.model", parameter=True):
             self.model.inverter_model = int(value)
 
-    def _input_getter(self, name):
-        return lambda: self.inputs[name]
-
-    def _input_setter(self, name):
-        def setter(value):
-            if self._settable(name):
-                self.inputs[name] = float(value)
-        return setter
-
     def _substeps_getter(self, scale):
         return lambda: 0 if self.model.k is None else scale * int(self.model.k[K_SUBSTEPS])
 
     def _output_getter(self, i):
         return lambda: float(self.model.y[i])
 
-    # the hot path: one call per port instead of a getter / setter call per variable
-    def get_real(self, vrs):
-        try:
-            where = [self._out_index[vr] for vr in vrs]
-        except KeyError:  # not only outputs
-            return super().get_real(vrs)
-        values = self.model.y.tolist()
-        return [values[i] for i in where]
-
-    def set_real(self, vrs, values):
-        try:
-            names = [self._in_name[vr] for vr in vrs]
-        except KeyError:  # not only inputs
-            return super().set_real(vrs, values)
-        for name, value in zip(names, values):
-            if self._settable(name):
-                self.inputs[name] = float(value)
+    def _output_values(self):  # WholePorts: the outputs in _out_index order
+        return self.model.y.tolist()
 
     def setup_experiment(self, start_time, stop_time, tolerance):
         if self._out_of_order("fmi2SetupExperiment", ("instantiated",)):

@@ -6,7 +6,7 @@ import pickle
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
-from flap_linkage.guards import Guarded, keep_thread_state, never_raise, step_problem
+from flap_linkage.guards import Guarded, WholePorts, keep_thread_state, never_raise, step_problem
 from flap_linkage.integrator import ST_EVALS, ST_ONSETS, ST_REJECTS, ST_STEPS, ST_STIFF_STEPS
 from flap_linkage.model import OUTPUT_NAMES, LinkageModel
 from flap_linkage.parameters import TABLE
@@ -41,13 +41,13 @@ _OUTPUT_DESCRIPTIONS = {
 }
 
 
-class Linkage(Guarded, Fmi2Slave):
+class Linkage(Guarded, WholePorts, Fmi2Slave):
     description = "Planar flap linkage with four revolute clearance joints and a flexible auxiliary rod ([A24])"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._par = {p.name: p.value for p in TABLE}
-        self._u = {"nut_velocity": 0.0, "load_torque": 0.0}
+        self.inputs = {"nut_velocity": 0.0, "load_torque": 0.0}
         self._model = None  # built from _par on first use, rebuilt after a parameter changes
         self._t_stop = math.inf
         # FMI 2.0 CS state, for refusing calls out of order: instantiated, initialization, stepping, terminated
@@ -68,7 +68,7 @@ class Linkage(Guarded, Fmi2Slave):
                            ("load_torque", "external torque on the shaft, positive along shaft_angle")):
             self.register_variable(
                 Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
-                     description=desc, getter=self._in_getter(name), setter=self._in_setter(name)),
+                     description=desc, getter=self._input_getter(name), setter=self._input_setter(name)),
                 nested=False,
             )
         self._out_index = {}  # value reference -> position in OUTPUT_NAMES
@@ -78,7 +78,7 @@ class Linkage(Guarded, Fmi2Slave):
                        description=desc, getter=self._out_getter(i))
             self.register_variable(var, nested=False)
             self._out_index[var.value_reference] = i
-        self._in_name = {v.value_reference: v.name for v in self.vars.values() if v.name in self._u}
+        self._in_name = {v.value_reference: v.name for v in self.vars.values() if v.name in self.inputs}
         # the integrator's effort, for benchmarks (locals: no other tool needs to look at them)
         for name, desc, index in (("solver.steps", "internal steps accepted", ST_STEPS),
                                   ("solver.rejected", "internal steps rejected", ST_REJECTS),
@@ -104,39 +104,11 @@ class Linkage(Guarded, Fmi2Slave):
     def _stat_getter(self, index):
         return lambda: int(self._model.stats[index]) if self._model is not None else 0
 
-    def _in_getter(self, name):
-        return lambda: self._u[name]
-
-    def _in_setter(self, name):
-        def setter(value):
-            if self._settable(name):
-                self._u[name] = float(value)
-        return setter
-
     def _out_getter(self, i):
         return lambda: self._output_values()[i]
 
     def _output_values(self):
-        return self._ensure_model().output_values(self._u["nut_velocity"], self._u["load_torque"])
-
-    # the hot path: a master reads and writes several values per step; one call evaluates the
-    # outputs once instead of once per variable (pythonfmu's get_real calls a getter per variable)
-    def get_real(self, vrs):
-        try:
-            where = [self._out_index[vr] for vr in vrs]
-        except KeyError:  # not only outputs
-            return super().get_real(vrs)
-        values = self._output_values()
-        return [values[i] for i in where]
-
-    def set_real(self, vrs, values):
-        try:
-            names = [self._in_name[vr] for vr in vrs]
-        except KeyError:  # not only inputs
-            return super().set_real(vrs, values)
-        for name, value in zip(names, values):
-            if self._settable(name):
-                self._u[name] = float(value)
+        return self._ensure_model().output_values(self.inputs["nut_velocity"], self.inputs["load_torque"])
 
     def _ensure_model(self):
         if self._model is None:
@@ -167,12 +139,12 @@ class Linkage(Guarded, Fmi2Slave):
 
     def do_step(self, current_time, step_size):
         keep_thread_state()
-        why = step_problem(self.phase, current_time, step_size, self._t_stop, self._u)
+        why = step_problem(self.phase, current_time, step_size, self._t_stop, self.inputs)
         if why:  # fmi2Discard with the reason, instead of stepping a model that is not set up
             self.log(f"fmi2DoStep refused: {why}", Fmi2Status.discard)
             return False
         model = self._ensure_model()
-        if model.step(step_size, self._u["nut_velocity"], self._u["load_torque"], t_start=current_time):
+        if model.step(step_size, self.inputs["nut_velocity"], self.inputs["load_torque"], t_start=current_time):
             return True
         self.log(f"fmi2DoStep: numerical failure in the step from t={current_time!r} s (state kept)",
                  Fmi2Status.discard)
@@ -180,13 +152,13 @@ class Linkage(Guarded, Fmi2Slave):
 
     def _get_fmu_state(self):
         model = self._ensure_model()
-        return {"par": dict(self._par), "u": dict(self._u), "model": model.get_state()}
+        return {"par": dict(self._par), "u": dict(self.inputs), "model": model.get_state()}
 
     def _set_fmu_state(self, state):
         if state["par"] != self._par:
             self._par = dict(state["par"])
             self._model = None
-        self._u = dict(state["u"])
+        self.inputs = dict(state["u"])
         self._ensure_model().set_state(state["model"])
 
     @staticmethod

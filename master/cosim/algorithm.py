@@ -285,6 +285,20 @@ class Coupling:
             self._fill_current(link, t)
             link.port.write()
 
+    def initialize(self, t: float):
+        """Initialisation mode at the start time t, entered and left: connected outputs reach the
+        inputs before the first step (as libcosim, OMSimulator, PyFMI and Ecos do), and Y holds the
+        outputs as they are after it (they may change when the FMUs leave initialisation)."""
+        slaves = self.system.slaves.values()
+        for s in slaves:
+            s.enter_initialization_mode()
+        self.exchange(t)
+        self.set_initial_inputs(t)
+        self.exchange(t)
+        for s in slaves:
+            s.exit_initialization_mode()
+        self.exchange(t)
+
     def macro_step(self, n: int):
         """The fixed step n: from t0 + n h to t0 + (n + 1) h."""
         self.step(self.t0 + n * self.h, self.h, self.t0 + (n + 1) * self.h)

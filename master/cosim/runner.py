@@ -122,15 +122,7 @@ def run_scenario(sc: Scenario, out_dir: Path | None = None, progress: bool = Fal
             result.columns, record = _recorder(system, coupling)
             if files is not None:
                 files.start(result)
-            for s in system.slaves.values():
-                s.enter_initialization_mode()
-            # connected outputs reach inputs before the first step, as libcosim, OMSimulator, PyFMI and Ecos do
-            coupling.exchange(t)
-            coupling.set_initial_inputs(t)
-            coupling.exchange(t)
-            for s in system.slaves.values():
-                s.exit_initialization_mode()
-            coupling.exchange(t)  # outputs may change when the FMUs leave initialisation
+            coupling.initialize(t)
             keep(record(t))
             every = exp.output_every
             try:

@@ -5,7 +5,8 @@ as `numba_cache.py`), so that each FMU stays self-contained; the EMA and linkage
 it from their package (`from flap_ema.guards import ...`).  A slave class takes `Guarded` as a
 mixin, keeps its FMI life-cycle state in `self.phase` ("instantiated", "initialization",
 "stepping", "terminated") and is wrapped by `never_raise` after its definition; its do_step
-calls `keep_thread_state` first.
+calls `keep_thread_state` first.  `WholePorts` is their shared hot path: a whole fmi2GetReal /
+fmi2SetReal of outputs or inputs in one call.
 """
 
 import ctypes
@@ -105,3 +106,41 @@ def never_raise(cls):
     for name in REFUSING:
         setattr(cls, name, _refusing(getattr(cls, name)))
     return cls
+
+
+class WholePorts:
+    """fmi2GetReal of outputs and fmi2SetReal of inputs in one call each (pythonfmu calls a getter or
+    setter per variable, and a master reads and writes several per step); other variables go through
+    pythonfmu's per-variable path.  The slave provides `inputs` (name -> value), `_in_name` (value
+    reference -> input name), `_out_index` (value reference -> position) and `_output_values()` (the
+    outputs in that order), and takes `Guarded` too."""
+
+    def _input_getter(self, name):
+        return lambda: self.inputs[name]
+
+    def _input_setter(self, name):
+        def setter(value):
+            if self._settable(name):
+                self.inputs[name] = float(value)
+        return setter
+
+    def get_real(self, vrs):
+        try:
+            where = [self._out_index[vr] for vr in vrs]
+        except KeyError:  # not only outputs
+            return super().get_real(vrs)
+        values = self._output_values()
+        return [values[i] for i in where]
+
+    def set_real(self, vrs, values):
+        try:
+            names = [self._in_name[vr] for vr in vrs]
+        except KeyError:  # not only inputs
+            return super().set_real(vrs, values)
+        if self.phase == "terminated":  # the one phase that refuses inputs: each one is logged
+            for name in names:
+                self._settable(name)
+            return
+        inputs = self.inputs
+        for name, value in zip(names, values):
+            inputs[name] = float(value)

@@ -5,19 +5,19 @@ bad values, and the paper system (EMA.fmu + Linkage.fmu) where plain iteration D
 """
 
 import json
-import math
 
 import numpy as np
 import pytest
 
 from flapcosim.cli import main
-from flapcosim.demo.oscillator import monolithic
 from flapcosim.paper.monolithic import simulate
 from flapcosim.paper.cases import case_path
 from flapcosim.cosim.runner import run_file, run_scenario
 from flapcosim.cosim.scenario_files import load
+from two_mass_helpers import TWO_MASS
+from two_mass_helpers import relative_error as two_mass_error
 
-K = 4 * math.pi**2
+KC, DC = 1e5, 63.0  # a 71 Hz coupling mode (damping ratio 0.14) at h = 10 ms: ω h = 4.5
 SYSTEM = """
 name = "two_mass"
 [experiment]
@@ -27,26 +27,10 @@ algorithm = "jacobi"
 extrapolation = 1
 output_interval = 0.02
 iterations = 50
-[fmus.mass]
-fmu = "OscillatorMass"
-[fmus.mass.parameters]
-x0 = 1.0
-[fmus.coupling]
-fmu = "OscillatorCoupling"
-[fmus.coupling.parameters]
-kc = 1e5
-dc = 63.0
-[[connections]]
-from = "mass.x"
-to = "coupling.x1"
-[[connections]]
-from = "mass.v"
-to = "coupling.v1"
-[[connections]]
-from = "coupling.force"
-to = "mass.force"
+""" + TWO_MASS + f"""[fmus.coupling.parameters]
+kc = {KC!r}
+dc = {DC!r}
 """
-KC, DC = 1e5, 63.0  # a 71 Hz coupling mode (damping ratio 0.14) at h = 10 ms: ω h = 4.5
 
 
 @pytest.fixture
@@ -61,9 +45,7 @@ def run(path, **keys):
 
 
 def relative_error(r):
-    exact = monolithic(r["time"], [1, 0, 0, 0], 1, K, 0, 1, K, 0, KC, DC)
-    err = max(np.max(np.abs(r["mass.x"] - exact[:, 0])), np.max(np.abs(r["coupling.x"] - exact[:, 2])))
-    return err / np.max(np.abs(exact[:, [0, 2]]))
+    return two_mass_error(r, KC, DC)
 
 
 @pytest.mark.parametrize("value, fragment", [('"aitkin"', "'aitken'"), ("1", "expected 'none', 'aitken', 'iqn-ils'")])

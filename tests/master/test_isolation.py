@@ -245,14 +245,7 @@ def test_the_paper_system_isolated_takes_one_round_trip_per_instance_and_macro_s
         instantiate(system)
         assert all(isinstance(s, IsolatedSlave) for s in system.slaves.values())
         coupling = Coupling(system)
-        for s in system.slaves.values():
-            s.enter_initialization_mode()
-        coupling.exchange(0.0)
-        coupling.set_initial_inputs(0.0)
-        coupling.exchange(0.0)
-        for s in system.slaves.values():
-            s.exit_initialization_mode()
-        coupling.exchange(0.0)
+        coupling.initialize(0.0)
         coupling.macro_step(0)
         for s in system.slaves.values():  # count the real requests from here on
             request = s._request
