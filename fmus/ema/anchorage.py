@@ -4,7 +4,7 @@ x_h = housing displacement (the anchorage deflection), positive outward like the
 The PRSM reaction -F_prsm acts on the housing:  m_h x_h'' = -F_prsm - k_a x_h - c_a x_h'.
 """
 
-from numba import njit
+from .jit import njit
 
 
 @njit(cache=True)

@@ -8,7 +8,7 @@ further into the limit, so the integrator never winds up past what the limit all
 
 import math
 
-from numba import njit
+from .jit import njit
 
 
 @njit(cache=True)

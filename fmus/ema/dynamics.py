@@ -16,7 +16,7 @@ compression (it pushes the nut inward, -x).
 import math
 
 import numpy as np
-from numba import njit
+from .jit import njit
 
 from .anchorage import anchorage_force
 from .parameters import (P_B, P_CA, P_CP, P_FB, P_FC, P_FQ, P_FS, P_GAP, P_J, P_KA, P_KP, P_LD, P_LEAD,

@@ -13,7 +13,7 @@ time average of the switched leg voltages, so the ripple is resolved at the subs
 
 import math
 
-from numba import njit
+from .jit import njit
 
 SQRT3 = math.sqrt(3.0)
 

@@ -12,7 +12,7 @@ Everything that evolves lives in three arrays: x (continuous), d (discrete float
 import math
 
 import numpy as np
-from numba import njit
+from .jit import njit
 
 from .control import current_pi_step, pi_step
 from .dynamics import I_D, I_Q, NX, OMEGA, THETA, V_N, X_H, X_N, derivatives, prsm_force

@@ -15,7 +15,7 @@ import copy
 
 import numpy as np
 
-from . import kernel
+from . import compiled, kernel
 from .parameters import DEFAULTS, INVERTER_AVERAGE, INVERTER_SWITCHING, pack
 
 OUTPUT_INDEX = {name: i for i, name in enumerate(kernel.Y_NAMES)}
@@ -40,11 +40,11 @@ class EmaModel:
             raise ValueError(f"inverter model must be 0 (average) or 1 (switching), got {self.inverter_model}")
         self._p = pack(self.parameters)
         self.x, self.d, self.k = kernel.initial_state(self._p, float(t0))
-        kernel.outputs(self.x, self.d, self._p, self.y)
+        compiled.outputs(self.x, self.d, self._p, self.y)
 
     def step(self, t: float, dt: float, position_command: float, rod_position: float, rod_force: float) -> bool:
-        status = kernel.advance(self.x, self.d, self.k, float(t), float(t) + float(dt), float(position_command),
-                                float(rod_position), float(rod_force), self._p, self.inverter_model, self.y)
+        status = compiled.advance(self.x, self.d, self.k, float(t), float(t) + float(dt), float(position_command),
+                                  float(rod_position), float(rod_force), self._p, self.inverter_model, self.y)
         return status == 0
 
     def output(self, name: str) -> float:

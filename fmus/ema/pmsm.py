@@ -10,7 +10,7 @@ theta_e = pn * theta (mechanical rotor angle relative to the housing).
 
 import math
 
-from numba import njit
+from .jit import njit
 
 SQRT2 = math.sqrt(2.0)
 SQRT3 = math.sqrt(3.0)

@@ -9,7 +9,7 @@ The reaction -F_prsm acts axially on the housing; the torque F_prsm * p / (2 pi)
 
 import math
 
-from numba import njit
+from .jit import njit
 
 
 @njit(cache=True)

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from .jit import njit
 
 WAN2024, HERTZ, LANKARANI_NIKRAVESH, FLORES = 0, 1, 2, 3
 

@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from .jit import njit
 
 from .dynamics import AUX_PER_JOINT, AUX_SIZE, G_CL1, G_FLOOR, G_ONSET, G_STIFF, evaluate
 

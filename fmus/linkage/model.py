@@ -21,7 +21,8 @@ from . import dynamics as D
 from .beam_modes import reduce_beam
 from .contact_force import effective_modulus
 from .geometry import lever_angle_from_rod, make_geometry, shaft_angle_from_lever
-from .integrator import M_JAC_AGE, MODE_SIZE, STATS_SIZE, advance_or_keep
+from .compiled import advance_or_keep, evaluate, output_vector
+from .integrator import M_JAC_AGE, MODE_SIZE, STATS_SIZE
 from .parameters import CONTACT_MODELS, resolve
 
 OUTPUT_NAMES = (
@@ -205,8 +206,8 @@ class LinkageModel:
     def derivatives(self, t, x, u, flags=None, vd0=None):
         """Pure right-hand side dx/dt = f(t, x, u); also returns the aux vector."""
         aux = np.zeros(D.AUX_SIZE)
-        dx = D.evaluate(np.asarray(x, dtype=float), float(u[0]), float(u[1]), self.G, self.cb, self.om, self.sl,
-                        self.flags if flags is None else flags, self.vd0 if vd0 is None else vd0, aux)
+        dx = evaluate(np.asarray(x, dtype=float), float(u[0]), float(u[1]), self.G, self.cb, self.om, self.sl,
+                      self.flags if flags is None else flags, self.vd0 if vd0 is None else vd0, aux)
         return dx, aux
 
     def output_values(self, nut_velocity: float, load_torque: float) -> list[float]:
@@ -215,8 +216,8 @@ class LinkageModel:
         key = (nut_velocity, load_torque)
         if self._out_u != key:
             self.last_aux = np.zeros(D.AUX_SIZE)
-            D.output_vector(self.y, float(nut_velocity), float(load_torque), self.G, self.cb, self.om, self.sl,
-                            self.flags, self.vd0, self.last_aux, self._out_buf)
+            output_vector(self.y, float(nut_velocity), float(load_torque), self.G, self.cb, self.om, self.sl,
+                          self.flags, self.vd0, self.last_aux, self._out_buf)
             self._out_u, self._out = key, self._out_buf.tolist()
         return self._out
 

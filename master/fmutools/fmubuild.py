@@ -18,6 +18,14 @@ also gets `numba_cache.py` (fmu_numba_cache.py), installed by its `__init__`, so
 that its compiled kernels are cached outside the folder the FMU is extracted to, and
 `guards.py` (fmu_guards.py), the slaves' checks of refused calls.
 
+A package with a `compiled` module (its numba entry points and their signatures,
+`AHEAD_OF_TIME`) gets them compiled ahead of time into the FMU, as the extension
+module `_aot` (numba.pycc, for the build machine's Python and a generic x86-64 CPU).
+The package's `jit.py` then does without numba, whose import and first dispatch are
+most of an FMU instance's start.  Where that build fails (no C compiler, a numba
+without pycc) the FMU is built without it, says so, and compiles with numba's JIT
+on first use as before.
+
 The pythonfmu build itself runs in a child process: it imports the slave and its
 package, and those imports must not linger in a process that may later load the
 FMU (the embedded interpreter is this one when the host is Python).
@@ -41,6 +49,7 @@ from .units import BASE_UNITS, UNITS
 SLAVE_FILE = "fmu_slave.py"
 ANNOTATION_TOOL = "flapcosim"  # ScalarVariable annotation marking an input sampled at the step's start
 SAMPLED_TAG = "SampledInput"
+AOT_WARNING = "warning:"  # the build child's line that the parent passes on
 
 
 class BuildError(RuntimeError):
@@ -52,19 +61,26 @@ def is_slave_file(name: str) -> bool:
     return name == SLAVE_FILE or name.endswith("_slave.py")
 
 
-def build_python_fmu(source_dir: Path, slave_file: str, package_name: str, dest: Path) -> Path:
+def build_python_fmu(source_dir: Path, slave_file: str, package_name: str, dest: Path,
+                     ahead_of_time: bool = True) -> Path:
     """Build `dest` (an .fmu path) from `source_dir` (physics package + slave adapter).
 
     The package is shipped as resources/<package_name>/, the slave as
-    resources/<package_name>_slave.py.  Runs pythonfmu in a child process.
+    resources/<package_name>_slave.py.  Runs pythonfmu in a child process.  With
+    `ahead_of_time` False the kernels are left to numba's JIT in the FMU.
     """
     dest = Path(dest)
     dest.parent.mkdir(parents=True, exist_ok=True)
     cmd = [sys.executable, "-m", "flapcosim.fmutools.fmubuild", str(source_dir), slave_file, package_name, str(dest)]
+    if not ahead_of_time:
+        cmd.append("--no-ahead-of-time")
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         detail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
         raise BuildError(f"building {dest.name} from {source_dir}: {detail}")
+    for line in proc.stderr.splitlines():
+        if line.startswith(AOT_WARNING):
+            print(f"{dest.name}: {line}", file=sys.stderr)
     return dest
 
 
@@ -83,13 +99,47 @@ def _stage(source_dir: Path, slave_file: str, package_name: str, stage: Path) ->
     shutil.copy2(Path(__file__).with_name("fmu_guards.py"), pkg / "guards.py")
     with open(init, "a") as f:
         f.write("\n\n# added by flapcosim.fmutools.fmubuild: numba's cache survives a new extraction\n"
-                "from . import numba_cache as _numba_cache\n\n_numba_cache.install(__name__, __path__[0])\n")
+                "# (no numba at all with kernels compiled ahead of time)\n"
+                "try:\n    from . import _aot as _aot\nexcept ImportError:\n"
+                "    from . import numba_cache as _numba_cache\n\n"
+                "    _numba_cache.install(__name__, __path__[0])\n")
     slave = stage / f"{package_name}_slave.py"
     shutil.copy2(source_dir / slave_file, slave)
     return slave
 
 
-def _build_in_this_process(source_dir: Path, slave_file: str, package_name: str, dest: Path) -> None:
+def _compile_ahead(stage: Path, package_name: str) -> None:
+    """Compile the staged package's `compiled.AHEAD_OF_TIME` entry points into <package>/_aot.
+
+    Any failure leaves the package without `_aot` (numba's JIT then), with one warning line."""
+    import importlib
+    import warnings
+
+    try:
+        compiled = importlib.import_module(f"{package_name}.compiled")
+    except ModuleNotFoundError as e:
+        if e.name == f"{package_name}.compiled":
+            return  # nothing compiled in this package (the demo FMUs)
+        raise
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # numba.pycc is pending deprecation
+            from numba.pycc import CC
+
+            cc = CC("_aot")
+            cc.output_dir = str(stage / package_name)
+            cc.verbose = False
+            for name, (dispatcher, signature) in compiled.AHEAD_OF_TIME.items():
+                cc.export(name, signature)(dispatcher.py_func)
+            cc.compile()
+    except Exception as e:  # noqa: BLE001  any reason at all: the FMU still works with the JIT
+        print(f"{AOT_WARNING} {package_name}'s kernels were not compiled ahead of time"
+              f" ({type(e).__name__}: {str(e).strip().splitlines()[-1] if str(e).strip() else ''}); numba compiles"
+              " them when the FMU is first used", file=sys.stderr)
+
+
+def _build_in_this_process(source_dir: Path, slave_file: str, package_name: str, dest: Path,
+                           ahead_of_time: bool = True) -> None:
     from pythonfmu.builder import FmuBuilder
 
     source_dir = Path(source_dir).resolve()
@@ -100,6 +150,8 @@ def _build_in_this_process(source_dir: Path, slave_file: str, package_name: str,
         stage = Path(tmp) / "stage"
         slave = _stage(source_dir, slave_file, package_name, stage)
         sys.path.insert(0, str(stage))
+        if ahead_of_time:
+            _compile_ahead(stage, package_name)
         out = Path(tmp) / "out"
         built = FmuBuilder.build_FMU(
             slave,
@@ -221,9 +273,10 @@ def _main(argv=None) -> int:
     ap.add_argument("slave_file")
     ap.add_argument("package_name")
     ap.add_argument("dest", type=Path)
+    ap.add_argument("--no-ahead-of-time", dest="ahead_of_time", action="store_false")
     a = ap.parse_args(argv)
     try:
-        _build_in_this_process(a.source_dir, a.slave_file, a.package_name, a.dest)
+        _build_in_this_process(a.source_dir, a.slave_file, a.package_name, a.dest, a.ahead_of_time)
     except BuildError as e:
         print(str(e), file=sys.stderr)
         return 1

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
+from importlib import metadata
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -46,6 +48,8 @@ class ProjectFMU:
         import pythonfmu
 
         h.update(pythonfmu.__version__.encode())
+        # the FMU holds its kernels compiled for this Python, numba and numpy (fmubuild._compile_ahead)
+        h.update(f"{sys.version} {metadata.version('numba')} {metadata.version('numpy')}".encode())
         return h.hexdigest()[:16]
 
 

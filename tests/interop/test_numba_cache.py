@@ -3,11 +3,16 @@
 Each child process unzips EMA.fmu into a folder of its own, as those masters do, instantiates it
 with fmpy and takes one step; numba's cache log (NUMBA_DEBUG_CACHE) says whether the kernels were
 compiled and saved, or loaded.  Before fmu_numba_cache, every new folder compiled them again.
+The FMUs carry their kernels compiled ahead of time (test_ahead_of_time.py); this is the FMU
+built without them, as where that build is not possible.
 """
 
 import os
 import subprocess
 import sys
+
+from flapcosim.fmutools.fmubuild import build_python_fmu
+from flapcosim.fmutools.project_fmus import REGISTRY
 
 CHILD = """
 import os, sys, tempfile
@@ -32,8 +37,10 @@ def _run(fmu, cache):
     return p.stdout.count("data saved"), p.stdout.count("data loaded")
 
 
-def test_a_second_extraction_loads_the_compiled_kernels(project_fmu, tmp_path):
-    fmu = project_fmu("EMA")
+def test_a_second_extraction_loads_the_compiled_kernels(tmp_path):
+    ema = REGISTRY["EMA"]
+    fmu = build_python_fmu(ema.source_dir, ema.slave_file, ema.package_name, tmp_path / "EMA.fmu",
+                           ahead_of_time=False)
     saved, loaded = _run(fmu, tmp_path / "cache")
     assert saved > 0 and loaded == 0  # compiled once, into the cache outside the extraction
     assert any((tmp_path / "cache" / "numba").iterdir())
