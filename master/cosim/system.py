@@ -198,6 +198,12 @@ def describe(sc: Scenario) -> System:
     f = sc.file
 
     models: dict[str, ModelInfo] = {}
+    project = [spec["fmu"] for spec in sc.fmus.values() if spec.get("fmu") in project_fmus.REGISTRY
+               and project_fmus.available(project_fmus.REGISTRY[spec["fmu"]])]
+    try:
+        project_fmus.ensure_all(project)  # the stale ones built side by side
+    except project_fmus.fmubuild.BuildError:
+        pass  # said below, with the instance's key
     for inst, spec in sc.fmus.items():
         where = f"{f}: {key_path('fmus', inst, 'fmu')}"
         try:

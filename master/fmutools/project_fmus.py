@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import os
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from importlib import metadata
 from dataclasses import dataclass
 from pathlib import Path
@@ -97,6 +98,17 @@ def ensure(identifier: str) -> Path:
     if not target.is_file():
         fmubuild.build_python_fmu(p.source_dir, p.slave_file, p.package_name, target)
     return target
+
+
+def ensure_all(identifiers) -> list[Path]:
+    """`ensure` of each; the ones to build are built at the same time (each build is a child process,
+    and most of one is compiling the FMU's kernels on one core)."""
+    ids = list(dict.fromkeys(identifiers))
+    if len(ids) < 2:
+        return [ensure(i) for i in ids]
+    with ThreadPoolExecutor(len(ids)) as pool:
+        paths = dict(zip(ids, pool.map(ensure, ids)))  # raises the first build's error
+    return [paths[i] for i in identifiers]
 
 
 def build(identifier: str, out_dir: Path) -> Path:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from ..cosim.errors import InputError
@@ -24,12 +25,13 @@ def run(a) -> int:
             raise InputError(f"flapcosim build: unknown FMU {a.which!r} (choose from {choices})") from None
     out = Path(a.out)
     for ident in names:
-        p = project_fmus.REGISTRY[ident]
-        if not project_fmus.available(p):
+        if not project_fmus.available(project_fmus.REGISTRY[ident]):
             raise InputError(f"flapcosim build: {ident} has no sources in this installation")
-        try:
-            path = project_fmus.build(ident, out)
-        except project_fmus.fmubuild.BuildError as e:
-            raise InputError(str(e)) from None
-        print(path)
+    with ThreadPoolExecutor(len(names)) as pool:  # each build is a child process: side by side
+        builds = [pool.submit(project_fmus.build, ident, out) for ident in names]
+        for build in builds:
+            try:
+                print(build.result())
+            except project_fmus.fmubuild.BuildError as e:
+                raise InputError(str(e)) from None
     return 0

@@ -124,8 +124,7 @@ def run_study(out: Path, workers=None, steps=STEPS) -> list[dict]:
     from ..sweeps.pool import run_jobs
 
     out.mkdir(parents=True, exist_ok=True)
-    for ident in ("EMA", "Linkage"):
-        project_fmus.ensure(ident)
+    project_fmus.ensure_all(("EMA", "Linkage"))
     todo = sorted(specs(steps), key=cost, reverse=True)  # the longest first: no worker idles at the end
     t0 = time.perf_counter()
     results = {}

@@ -102,8 +102,7 @@ def run_cases(names: list[str], out_dir: Path | None, workers: int | None, stop_
     missing = [f"{n} ({p})" for n, p in paths.items() if not p.is_file()]
     if missing:
         raise InputError(*(f"flapcosim report: no such case: {m}" for m in missing))
-    for ident in ("EMA", "Linkage"):  # build once, before the workers fork (they would race)
-        project_fmus.ensure(ident)
+    project_fmus.ensure_all(("EMA", "Linkage"))  # built once, before the workers fork (they would race)
     runs = None if out_dir is None else out_dir / "runs"
     shared = cosim_error.same_as_case(study) if cosim_error.CASE in names and stop_time is None else None
     series, failed, studied = {}, [], {}
