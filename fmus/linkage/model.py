@@ -19,9 +19,9 @@ import numpy as np
 
 from . import dynamics as D
 from .beam_modes import reduce_beam
+from .compiled import advance_or_keep, evaluate, output_vector
 from .contact_force import effective_modulus
 from .geometry import lever_angle_from_rod, make_geometry, shaft_angle_from_lever
-from .compiled import advance_or_keep, evaluate, output_vector
 from .integrator import M_JAC_AGE, MODE_SIZE, STATS_SIZE
 from .parameters import CONTACT_MODELS, resolve
 

@@ -100,7 +100,7 @@ def _stage(source_dir: Path, slave_file: str, package_name: str, stage: Path) ->
     with open(init, "a") as f:
         f.write("\n\n# added by flapcosim.fmutools.fmubuild: numba's cache survives a new extraction\n"
                 "# (no numba at all with kernels compiled ahead of time)\n"
-                "try:\n    from . import _aot as _aot\nexcept ImportError:\n"
+                "try:\n    from . import _aot  # noqa: F401\nexcept ImportError:\n"
                 "    from . import numba_cache as _numba_cache\n\n"
                 "    _numba_cache.install(__name__, __path__[0])\n")
     slave = stage / f"{package_name}_slave.py"
@@ -133,9 +133,9 @@ def _compile_ahead(stage: Path, package_name: str) -> None:
                 cc.export(name, signature)(dispatcher.py_func)
             cc.compile()
     except Exception as e:  # noqa: BLE001  any reason at all: the FMU still works with the JIT
-        print(f"{AOT_WARNING} {package_name}'s kernels were not compiled ahead of time"
-              f" ({type(e).__name__}: {str(e).strip().splitlines()[-1] if str(e).strip() else ''}); numba compiles"
-              " them when the FMU is first used", file=sys.stderr)
+        detail = (str(e).strip().splitlines() or [""])[-1]
+        print(f"{AOT_WARNING} {package_name}'s kernels were not compiled ahead of time ({type(e).__name__}:"
+              f" {detail}); numba compiles them when the FMU is first used", file=sys.stderr)
 
 
 def _build_in_this_process(source_dir: Path, slave_file: str, package_name: str, dest: Path,

@@ -12,8 +12,8 @@ import hashlib
 import os
 import sys
 from concurrent.futures import ThreadPoolExecutor
-from importlib import metadata
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 
 from . import fmubuild
