@@ -27,6 +27,8 @@ def project_fmu(_session_cache):
     """project_fmu("EMA") -> path of EMA.fmu built from this checkout's sources."""
     from flapcosim.fmutools import project_fmus
 
+    project_fmus.ensure_all(project_fmus.PRODUCT_FMUS)  # the two used most, built side by side
+
     def get(identifier: str):
         return project_fmus.ensure(identifier)
 
