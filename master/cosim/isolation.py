@@ -19,9 +19,11 @@ whose request carries them and a read of every port the master reads, so a
 step costs one round trip per slave, even for a slave whose outputs depend on
 the inputs it is given again after its step.  The master and its instance
 processes share one core for the life of the instances (affinity.py).
-Requests and replies are pickled frames over two pipes.  The child records
-the index of the call it is in, within the current batch, in a shared word
-(a memfd), so that the master can name the call that crashed or hung.
+Requests and replies are frames over two pipes (isolation_wire.py): a macro
+step's in a fixed binary layout, the values as raw doubles; the rare others
+pickled.  The child records the index of the call it is in, within the
+current batch, in a shared word (a memfd), so that the master can name the
+call that crashed or hung.
 """
 
 from __future__ import annotations
@@ -29,65 +31,15 @@ from __future__ import annotations
 import mmap
 import os
 import pickle
-import select
 import signal
-import struct
 import subprocess
 import sys
 
 import numpy as np
 
+from . import isolation_wire as wire
 from .affinity import one_core
 from .errors import FlapcosimError, SimulationError
-
-_HEADER = struct.Struct("<I")
-_INDEX = struct.Struct("<i")  # the shared word: index of the call the child is in, in its batch
-_FMI_NAMES = {
-    "instantiate": "fmi2Instantiate", "setup_experiment": "fmi2SetupExperiment",
-    "enter_initialization_mode": "fmi2EnterInitializationMode",
-    "exit_initialization_mode": "fmi2ExitInitializationMode", "terminate": "fmi2Terminate",
-    "free": "fmi2FreeInstance", "reset": "fmi2Reset", "get_state": "fmi2GetFMUstate",
-    "set_state": "fmi2SetFMUstate", "free_state": "fmi2FreeFMUstate",
-    "serialize_state": "fmi2SerializeFMUstate", "deserialize_state": "fmi2DeSerializeFMUstate",
-}
-
-
-def _fmi_name(op: tuple) -> str:
-    """The FMI function an operation of a batch calls, for messages."""
-    kind = op[0]
-    if kind in ("set", "get", "step"):
-        return {"set": "fmi2SetReal", "get": "fmi2GetReal", "step": "fmi2DoStep"}[kind]
-    if kind == "call":
-        name, args = op[1], op[2]
-        if name in ("set_value", "get_values"):
-            type_ = args[0].type if name == "set_value" else args[0]
-            type_ = "Integer" if type_ == "Enumeration" else type_
-            return f"fmi2{'Set' if name == 'set_value' else 'Get'}{type_}"
-        return _FMI_NAMES.get(name, name)
-    return _FMI_NAMES.get(kind, kind)
-
-
-def _read_frame(fd: int, timeout: float | None = None) -> bytes | None:
-    """One frame from `fd`; None at end of file; TimeoutError if nothing arrives in `timeout` s.
-
-    Requests and replies alternate, so the pipe holds at most one frame: one read usually gets it whole.
-    """
-    data = b""
-    while len(data) < _HEADER.size or len(data) < _HEADER.size + _HEADER.unpack_from(data)[0]:
-        if timeout is not None and not select.select([fd], [], [], timeout)[0]:
-            raise TimeoutError
-        chunk = os.read(fd, 1 << 16)
-        if not chunk:
-            return None
-        data += chunk
-    return data[_HEADER.size:]
-
-
-def _write_frame(fd: int, payload: bytes) -> None:
-    view = memoryview(_HEADER.pack(len(payload)) + payload)
-    while view:
-        view = view[os.write(fd, view):]
-
 
 class IsolatedSlave:
     """An FMI 2.0 co-simulation instance running in a child process; the interface of `fmi.Slave`."""
@@ -121,8 +73,8 @@ class IsolatedSlave:
         self._rep, rep_w = os.pipe()
         shm = os.memfd_create("flapcosim-isolation")
         try:
-            os.ftruncate(shm, _INDEX.size)
-            self._index = mmap.mmap(shm, _INDEX.size)
+            os.ftruncate(shm, wire.INDEX.size)
+            self._index = mmap.mmap(shm, wire.INDEX.size)
             self._proc = subprocess.Popen(
                 [sys.executable, "-m", "flapcosim.cosim.isolation", str(req_r), str(rep_w), str(shm), str(os.getpid())],
                 stdin=subprocess.DEVNULL, pass_fds=(req_r, rep_w, shm))
@@ -130,25 +82,31 @@ class IsolatedSlave:
             for fd in (req_r, rep_w, shm):
                 os.close(fd)
         # the child's own start (Python, numpy, fmpy) is not an FMI call: no call_timeout for it
-        if _read_frame(self._rep) is None:
+        if wire.read_frame(self._rep) is None:  # "ready"
             self._dead = f"its process died {self._exit_status()}"
             raise SimulationError(f"instance '{self.name}': fmi2Instantiate: the FMU's process died on start "
                                   f"{self._exit_status()}")
         self._request([("instantiate", self.name, str(info.path), logging)])
 
     # -- the round trip ------------------------------------------------------------
-    def _request(self, ops: list[tuple]) -> list:
+    def _request(self, ops: list[tuple]) -> tuple[list | None, bytes]:
+        """Send what is held and `ops`: the results of a pickled batch (None for a binary one), and
+        the doubles its port reads got, in their order."""
         if self._pending:
             ops = self._pending + ops
             self._pending = []
         self._step_held = False
         if self._dead:
             call = next((op for op in ops if op[0] == "step"), ops[-1])  # a held step, or what was asked
-            raise SimulationError(f"instance '{self.name}': {_fmi_name(call)}: {self._dead}", self.time)
-        _INDEX.pack_into(self._index, 0, -1)
+            raise SimulationError(f"instance '{self.name}': {wire.fmi_name(call)}: {self._dead}", self.time)
+        wire.INDEX.pack_into(self._index, 0, -1)
         try:
-            _write_frame(self._req, pickle.dumps(ops, pickle.HIGHEST_PROTOCOL))
-            frame = _read_frame(self._rep, self._timeout)
+            binary = wire.binary(ops)
+            if binary is None:
+                wire.write_frame(self._req, pickle.dumps(ops, pickle.HIGHEST_PROTOCOL))
+            else:
+                wire.write_frame(self._req, binary, wire.BINARY)
+            frame = wire.read_frame(self._rep, self._timeout)
         except TimeoutError:
             call = self._current_call(ops)
             self._kill()
@@ -166,11 +124,14 @@ class IsolatedSlave:
             self._dead = f"its process died {status}"
             raise SimulationError(f"instance '{self.name}': {call}: the FMU's process died {status}{self._at()}",
                                   self.time)
-        status, payload, logs = pickle.loads(frame)
+        form, data = frame
+        if form == wire.BINARY:
+            return None, data
+        status, payload, logs, got = pickle.loads(data)
         for record in logs:
             self._log(*record)
         if status == "ok":
-            return payload
+            return payload, got
         cls_module, cls_name, message, attrs = payload
         cls = getattr(sys.modules.get(cls_module), cls_name, None)
         if not (isinstance(cls, type) and issubclass(cls, FlapcosimError)):
@@ -181,8 +142,8 @@ class IsolatedSlave:
         raise err
 
     def _current_call(self, ops: list[tuple]) -> str:
-        i = _INDEX.unpack_from(self._index, 0)[0]
-        return _fmi_name(ops[i] if 0 <= i < len(ops) else ops[-1])
+        i = wire.INDEX.unpack_from(self._index, 0)[0]
+        return wire.fmi_name(ops[i] if 0 <= i < len(ops) else ops[-1])
 
     def _at(self) -> str:
         return "" if self.time is None else f" at t={self.time:.9g} s"
@@ -217,7 +178,7 @@ class IsolatedSlave:
         self._epoch += 1  # any call may change outputs: read them afresh
         if name in ("set_value", "reset", "set_state"):
             self._inputs_epoch += 1
-        return self._request([("call", name, args)])[-1]
+        return self._request([("call", name, args)])[0][-1]
 
     # -- life cycle ----------------------------------------------------------------
     def setup_experiment(self, start: float, stop: float | None):
@@ -270,9 +231,10 @@ class IsolatedSlave:
     def _fetch(self) -> None:
         """Send what is held, with a read of every port the master reads."""
         reads = list(self._read_ports.values())
-        values = self._request([("get", p.id) for p in reads])
-        for port, data in zip(reads, values[len(values) - len(reads):]):
-            port.cache(data)
+        got, offset = self._request([("get", p.id) for p in reads])[1], 0
+        for port in reads:
+            port.cache(got, offset)
+            offset += 8 * port.n
 
     def __getattr__(self, name: str):
         """Every other method of fmi.Slave (initialisation, terminate, set_value, get_values, reset,
@@ -297,8 +259,8 @@ class _Port:
         self._epoch = -1  # the slave's epoch of the cached values
         self._written, self._written_epoch = None, -1  # the last values written, and the slave's inputs epoch
 
-    def cache(self, data: bytes):
-        self.values[:] = np.frombuffer(data)
+    def cache(self, got: bytes, offset: int):
+        self.values[:] = np.frombuffer(got, np.float64, self.n, offset)
         self._epoch = self.slave._epoch
 
     def read(self) -> np.ndarray:
@@ -342,15 +304,37 @@ def _serve(req: int, rep: int, shm: int, parent: int) -> None:
 
     from .fmi import Slave, read_model
 
-    index = mmap.mmap(shm, _INDEX.size)
-    _write_frame(rep, b"")  # ready
+    index = mmap.mmap(shm, wire.INDEX.size)
+    wire.write_frame(rep, b"")  # ready
     logs: list = []
-    slave, ports, states = None, {}, {}
+    slave, ports, states, op = None, {}, {}, None
 
     def sink(*record):
         logs.append(record)
 
-    def run(op):
+    def run_binary(batch: bytes, got: bytearray):
+        """A binary batch: the ports' values go straight to and from the FMU's prepared ports."""
+        nonlocal op
+        i, k = 0, 0
+        while i < len(batch):
+            wire.INDEX.pack_into(index, 0, k)
+            k += 1
+            code = batch[i]
+            op = (wire.KINDS[code],)  # for the message of a bug of ours
+            if code == wire.STEP:
+                slave.do_step(*wire.TH.unpack_from(batch, i + 1))
+                i += wire.STEP_OP.size
+                continue
+            port = ports[wire.PORT_OP.unpack_from(batch, i)[1]]
+            i += wire.PORT_OP.size
+            if code == wire.SET:
+                port.values[:] = np.frombuffer(batch, np.float64, port.n, i)
+                port.write()
+                i += 8 * port.n
+            else:
+                got += port.read().tobytes()
+
+    def run(op, got: bytearray):
         nonlocal slave
         kind = op[0]
         if kind == "set":
@@ -359,7 +343,8 @@ def _serve(req: int, rep: int, shm: int, parent: int) -> None:
             port.write()
             return None
         if kind == "get":
-            return ports[op[1]].read().tobytes()
+            got += ports[op[1]].read().tobytes()
+            return None
         if kind == "step":
             return slave.do_step(op[1], op[2])
         if kind == "port":
@@ -380,22 +365,31 @@ def _serve(req: int, rep: int, shm: int, parent: int) -> None:
         return result
 
     while True:
-        frame = _read_frame(req)
+        frame = wire.read_frame(req)
         if frame is None:  # the master freed this instance or ended
             break
-        results = []
+        form, data = frame
+        got, results = bytearray(), None
         try:
-            for i, op in enumerate(pickle.loads(frame)):
-                _INDEX.pack_into(index, 0, i)
-                results.append(run(op))
-            reply = ("ok", results, logs)
+            if form == wire.BINARY:
+                run_binary(data, got)
+            else:
+                results = []
+                for i, op in enumerate(pickle.loads(data)):
+                    wire.INDEX.pack_into(index, 0, i)
+                    results.append(run(op, got))
+            # a binary batch gets the raw doubles back, unless there are log records to forward
+            reply = None if form == wire.BINARY and not logs else ("ok", results, logs, bytes(got))
         except FlapcosimError as e:
-            reply = ("error", (type(e).__module__, type(e).__name__, str(e), e.__dict__), logs)
+            reply = ("error", (type(e).__module__, type(e).__name__, str(e), e.__dict__), logs, b"")
         except Exception as e:  # a bug of ours here: the call fails, with its name
-            message = f"instance '{slave.name if slave else '?'}': {_fmi_name(op)}: {type(e).__name__}: {e}"
-            reply = ("error", ("flapcosim.cosim.errors", "SimulationError", message, {"time": None}), logs)
-        _write_frame(rep, pickle.dumps(reply, pickle.HIGHEST_PROTOCOL))
-        logs.clear()
+            message = f"instance '{slave.name if slave else '?'}': {wire.fmi_name(op)}: {type(e).__name__}: {e}"
+            reply = ("error", ("flapcosim.cosim.errors", "SimulationError", message, {"time": None}), logs, b"")
+        if reply is None:
+            wire.write_frame(rep, got, wire.BINARY)
+        else:
+            wire.write_frame(rep, pickle.dumps(reply, pickle.HIGHEST_PROTOCOL))
+            logs.clear()
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(0)  # no interpreter teardown: a pythonfmu FMU can crash in it

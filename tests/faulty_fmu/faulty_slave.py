@@ -3,7 +3,8 @@
 The isolation tests drop it in for OscillatorMass.  `fault` says how it fails
 once the simulation time reaches `fault_at`, in `fault_call` (doStep, or
 getReal of its outputs): segfault (reads address 0), abort, exit (os._exit(3)),
-hang (sleeps for an hour) or none.
+hang (sleeps for an hour) or none; or, with `log`, it logs a warning in every such call
+and goes on.
 """
 
 import ctypes
@@ -11,6 +12,7 @@ import os
 import time
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real, String
+from pythonfmu.enums import Fmi2Status
 
 UNITS = {"m": "kg", "k": "N/m", "d": "N.s/m", "x0": "m", "v0": "m/s", "fault_at": "s",
          "force": "N", "x": "m", "v": "m/s"}
@@ -31,7 +33,7 @@ class Faulty(Fmi2Slave):
         par = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
         for name in ("m", "k", "d", "x0", "v0", "fault_at"):
             self.register_variable(Real(name, **par))
-        self.register_variable(String("fault", description="none | segfault | abort | exit | hang", **par))
+        self.register_variable(String("fault", description="none | segfault | abort | exit | hang | log", **par))
         self.register_variable(String("fault_call", description="doStep | getReal", **par))
         self.register_variable(Real("force", causality=Fmi2Causality.input))
         self.register_variable(Real("x", causality=Fmi2Causality.output, getter=self._x))
@@ -47,6 +49,8 @@ class Faulty(Fmi2Slave):
                 os._exit(3)
             elif self.fault == "hang":
                 time.sleep(3600)
+            elif self.fault == "log":
+                self.log(f"{call} at t={self.t:g}", Fmi2Status.warning)
 
     def _x(self):
         self._fail("getReal")

@@ -120,6 +120,34 @@ def test_an_fmu_error_in_an_isolated_instance_reads_as_in_process(tmp_path, caps
     assert "instance 'mass': fmi2DoStep returned Fatal at t=0.5 s" in err.strip().splitlines()[-1]
 
 
+def test_log_records_reach_the_master_with_the_step_that_logged_them(faulty_fmu):
+    """A reply that carries log records goes back pickled instead of as raw doubles: after each step
+    and read the master has the records so far, the same as in-process."""
+    from flapcosim.cosim.fmi import Slave, read_model
+    from flapcosim.cosim.isolation import IsolatedSlave
+
+    info = read_model(faulty_fmu)
+    seen = {}
+    for cls in (Slave, IsolatedSlave):
+        records, seen[cls] = [], []
+        s = cls("mass", info, lambda *record: records.append(record))
+        try:
+            s.setup_experiment(0.0, 1.0)
+            s.set_value(info.variables["fault"], "log")
+            s.set_value(info.variables["fault_at"], 0.05)
+            s.enter_initialization_mode()
+            s.exit_initialization_mode()
+            x = s.real_port([info.variables["x"].vr], np.zeros(1))
+            for k in range(10):
+                s.do_step(k * 1e-2, 1e-2)
+                x.read()
+                seen[cls].append(list(records))
+        finally:
+            s.free()
+    assert seen[Slave][-1][0] == ("mass", "Warning", "logStatusWarning", "doStep at t=0.05")
+    assert seen[IsolatedSlave] == seen[Slave]
+
+
 def _children(pid: int) -> list[int]:
     path = Path(f"/proc/{pid}/task/{pid}/children")
     return [int(x) for x in path.read_text().split()] if path.exists() else []
