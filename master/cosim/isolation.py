@@ -19,9 +19,9 @@ whose request carries them and a read of every port the master reads, so a
 step costs one round trip per slave, even for a slave whose outputs depend on
 the inputs it is given again after its step.  The master and its instance
 processes share one core for the life of the instances (affinity.py).
-Requests and replies are frames over two pipes (isolation_wire.py): a macro
-step's in a fixed binary layout, the values as raw doubles; the rare others
-pickled.  The child records the index of the call it is in, within the
+Requests and replies are frames over two pipes (isolation_wire.py): those
+of a macro step in a fixed binary layout, the values as raw doubles; the rare
+others pickled.  The child records the index of the call it is in, within the
 current batch, in a shared word (a memfd), so that the master can name the
 call that crashed or hung.
 """

@@ -1,11 +1,12 @@
 """The wire between the master and an isolated instance's process (isolation.py): frames over a pipe,
 the binary layout of a batch of port writes, steps and port reads, and the FMI names of a batch's ops.
 
-A frame is a header (the payload's length, and its form) and the payload: pickled, or binary.  Every
-macro step's requests hold only port writes, steps and port reads: they go binary, a code per op and
-the values as raw doubles, and so do their replies (the doubles read, in the order of the reads) when
-the instance has no log records to forward.  Every other request (instantiation, the calls of the
-set-up, the FMU state calls) and every other reply (an error, log records) is pickled.
+A frame is a header (the payload's length, and its form) and the payload: pickled, or binary.  A
+macro step's requests hold port writes, steps and port reads: they go binary, a code per op and the
+values as raw doubles, and so do their replies (the doubles read, in the order of the reads) when
+the instance has no log records to forward.  A request with any other op (instantiation, the calls
+of the set-up, values by name, the FMU state calls) and every other reply (an error, log records)
+is pickled.
 """
 
 from __future__ import annotations
