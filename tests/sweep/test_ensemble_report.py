@@ -105,9 +105,10 @@ def test_a_signalled_ensemble_report_on_dask_keeps_finished_members_and_resumes(
     """SIGTERM while members run on the cluster: stopped within seconds, 143, the finished members kept,
     the others interrupted at their macro step (not failed), no report; --resume runs only those."""
     out = tmp_path / "report"
-    # 4 members of the ideal linkage: runs of about 3 s on the cluster's 2 workers
+    # 4 members of the ideal linkage: runs of about 3 s on the cluster's 2 workers (6 s simulated at RTF ~2),
+    # so that the signal finds two of them running
     args = [sys.executable, "-m", "flapcosim", "report", "paper", "--cases", "s54_ideal_drive_ideal", "--stop-time",
-            "3", "--ensemble", "4", "--scheduler", dask_cluster["address"], "--workers", "1", "--no-figures",
+            "6", "--ensemble", "4", "--scheduler", dask_cluster["address"], "--workers", "1", "--no-figures",
             "--out", str(out)]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     members = [out / "ensemble" / "s54_ideal_drive_ideal" / f"m{k:03d}" / "run.json" for k in range(4)]
