@@ -198,16 +198,16 @@ def describe(sc: Scenario) -> System:
     f = sc.file
 
     models: dict[str, ModelInfo] = {}
-    project = [spec["fmu"] for spec in sc.fmus.values() if spec.get("fmu") in project_fmus.REGISTRY
-               and project_fmus.available(project_fmus.REGISTRY[spec["fmu"]])]
+    project = list(dict.fromkeys(spec["fmu"] for spec in sc.fmus.values() if spec.get("fmu") in project_fmus.REGISTRY
+                                 and project_fmus.available(project_fmus.REGISTRY[spec["fmu"]])))
     try:
-        project_fmus.ensure_all(project)  # the stale ones built side by side
+        built = dict(zip(project, project_fmus.ensure_all(project)))  # the stale ones built side by side
     except project_fmus.fmubuild.BuildError:
-        pass  # said below, with the instance's key
+        built = {}  # resolve_fmu says why, with the instance's key
     for inst, spec in sc.fmus.items():
         where = f"{f}: {key_path('fmus', inst, 'fmu')}"
         try:
-            models[inst] = read_model(resolve_fmu(spec["fmu"], where))
+            models[inst] = read_model(built.get(spec["fmu"]) or resolve_fmu(spec["fmu"], where))
         except InputError as e:
             problems.extend(p if p.startswith(str(f)) else f"{where}: {p}" for p in e.problems)
 

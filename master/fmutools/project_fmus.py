@@ -91,24 +91,34 @@ def cache_dir() -> Path:
     return Path(base)
 
 
+def _target(p: ProjectFMU) -> Path:
+    """Where the build of `p`'s current sources is cached."""
+    return cache_dir() / "fmus" / f"{p.identifier}-{p.source_hash()}" / f"{p.identifier}.fmu"
+
+
+def _build(p: ProjectFMU, target: Path) -> Path:
+    fmubuild.build_python_fmu(p.source_dir, p.slave_file, p.package_name, target)
+    return target
+
+
 def ensure(identifier: str) -> Path:
     """Path of an up-to-date build of the project FMU `identifier` (built if needed)."""
     p = REGISTRY[identifier]
-    target = cache_dir() / "fmus" / f"{p.identifier}-{p.source_hash()}" / f"{p.identifier}.fmu"
-    if not target.is_file():
-        fmubuild.build_python_fmu(p.source_dir, p.slave_file, p.package_name, target)
-    return target
+    target = _target(p)
+    return target if target.is_file() else _build(p, target)
 
 
 def ensure_all(identifiers) -> list[Path]:
     """`ensure` of each; the ones to build are built at the same time (each build is a child process,
     and most of one is compiling the FMU's kernels on one core)."""
-    ids = list(dict.fromkeys(identifiers))
-    if len(ids) < 2:
-        return [ensure(i) for i in ids]
-    with ThreadPoolExecutor(len(ids)) as pool:
-        paths = dict(zip(ids, pool.map(ensure, ids)))  # raises the first build's error
-    return [paths[i] for i in identifiers]
+    targets = {i: _target(REGISTRY[i]) for i in identifiers}
+    stale = [i for i, t in targets.items() if not t.is_file()]
+    if len(stale) > 1:
+        with ThreadPoolExecutor(len(stale)) as pool:
+            list(pool.map(lambda i: _build(REGISTRY[i], targets[i]), stale))  # raises the first build's error
+    elif stale:
+        _build(REGISTRY[stale[0]], targets[stale[0]])
+    return [targets[i] for i in identifiers]
 
 
 def build(identifier: str, out_dir: Path) -> Path:
