@@ -39,9 +39,10 @@ def calibrated_files(problem, values, out: Path) -> dict[str, Path]:
                  f"extends = {_q(os.path.relpath(r.file, path.parent))}", ""]
         by_inst: dict[str, list] = {}
         for f, v in zip(problem.free, values):
-            _, inst, _, var = split_override_key(f.key)
-            if inst in (r.data.get("fmus") or {}):
-                by_inst.setdefault(inst, []).append((var, v))
+            for key in f.keys:
+                _, inst, _, var = split_override_key(key)
+                if inst in (r.data.get("fmus") or {}):
+                    by_inst.setdefault(inst, []).append((var, v))
         for inst, pairs in by_inst.items():
             lines.append(f"[fmus.{_q(inst)}.parameters]")
             lines += [f"{_q(var)} = {float(v)!r}" for var, v in pairs]

@@ -8,6 +8,7 @@ low = 5.0
 high = 50.0
 scale = "log"                       # or "linear" (default)
 start = 10.0                        # optional: else the scenario's value (its FMU default)
+tied = ["other.kc"]                 # optional: other FMU parameters that take the same value
 [[targets]]
 kind = "series"                     # "series", "metric" or "paper"
 file = "measured.csv"               # first column time [s]
@@ -39,7 +40,7 @@ from ..cosim.scenario import check, close, key_path
 from ..cosim.scenario_files import load_raw
 
 TOP_KEYS = {"name", "scenario", "free", "targets", "optimizer"}
-FREE_KEYS = {"low", "high", "scale", "start"}
+FREE_KEYS = {"low", "high", "scale", "start", "tied"}
 TARGET_KEYS = {
     "series": {"kind", "name", "scenario", "file", "columns", "window", "weight", "tolerance", "set"},
     "metric": {"kind", "name", "scenario", "metric", "value", "tolerance", "weight", "set"},
@@ -58,6 +59,11 @@ class Free:
     high: float
     log: bool
     start: float
+    tied: tuple[str, ...] = ()  # other parameters set to the same value: one quantity in two FMUs
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        return (self.key, *self.tied)
 
     def to_unit(self, p: float) -> float:
         if self.log:
@@ -362,6 +368,13 @@ def _paper(t, where, run_for, tset, weight) -> Target:
     return Target(str(t.get("name", cid)), "paper", tset, weight, None, keys, claim=cid)
 
 
+def _not_parameter_key(key: str) -> bool:
+    try:
+        return split_override_key(key)[0] != "fmus"
+    except InputError:
+        return True
+
+
 def _free(table: dict, file: Path, runs: dict[str, Run]) -> tuple[list[Free], dict]:
     """The free parameters, checked against each scenario's FMUs; the FMU files for Dask."""
     from ..cosim.system import settable_before_init
@@ -407,14 +420,29 @@ def _free(table: dict, file: Path, runs: dict[str, Run]) -> tuple[list[Free], di
             if not low <= start <= high:
                 problems.append(f"{where}.start: {start!r} is outside the bounds [{low!r}, {high!r}]")
                 continue
-        free.append(Free(key, low, high, scale == "log", start))
+        tied = spec.get("tied", [])
+        if not isinstance(tied, list) or not all(isinstance(k, str) for k in tied):
+            problems.append(f"{where}.tied: expected a list of \"INSTANCE.VARIABLE\" strings, got {tied!r}")
+            continue
+        bad = [k for k in tied if _not_parameter_key(k)]
+        if bad:
+            problems.append(f"{where}.tied: {bad[0]!r} is not an FMU parameter INSTANCE.VARIABLE")
+            continue
+        free.append(Free(key, low, high, scale == "log", start, tuple(tied)))
+    seen: dict[str, str] = {}
+    for f in free:
+        for k in f.keys:
+            if k in seen:
+                problems.append(f"{file}: {key_path('free', f.key)}: {k!r} is already set by"
+                                f" {key_path('free', seen[k])}: a parameter takes one value")
+            seen.setdefault(k, f.key)
     if problems:
         raise InputError(*problems)
 
     fmu_files: dict = {}
-    for f in free:
-        inst, var = split_override_key(f.key)[1], split_override_key(f.key)[3]
-        where = f"{file}: {key_path('free', f.key)}"
+    for f, key in ((f, key) for f in free for key in f.keys):
+        inst, var = split_override_key(key)[1], split_override_key(key)[3]
+        where = f"{file}: {key_path('free', f.key)}" + ("" if key == f.key else f".tied ({key})")
         users = [r for r in runs.values() if inst in (r.data.get("fmus") or {})]
         if not users:
             problems.append(f"{where}: no scenario of the targets has an instance '{inst}'"
@@ -431,7 +459,7 @@ def _free(table: dict, file: Path, runs: dict[str, Run]) -> tuple[list[Free], di
                 problems.append(f"{where}: {inst}.{var} is not a Real parameter (causality {v.causality},"
                                 f" variability {v.variability}, type {v.type}): only parameters can be fitted")
                 break
-            if f.start is None:
+            if f.start is None and key == f.key:
                 current = (r.data["fmus"][inst].get("parameters") or {}).get(var, v.start)
                 try:
                     current = float(current)
@@ -509,8 +537,9 @@ def apply_values(run: Run, free: list[Free], values: list[float]) -> dict:
     skipped: an ideal drive has no EMA)."""
     data = copy.deepcopy(run.data)
     for f, v in zip(free, values):
-        if split_override_key(f.key)[1] in (data.get("fmus") or {}):
-            apply_override(data, f.key, v)
+        for key in f.keys:
+            if split_override_key(key)[1] in (data.get("fmus") or {}):
+                apply_override(data, key, v)
     return data
 
 
@@ -520,7 +549,7 @@ def fingerprint(prob: Problem) -> str:
 
     # what an evaluation's row depends on (not the bounds, the start or the optimiser: a resumed
     # calibration may widen them and still reuse every point it has)
-    blob = {"free": [f.key for f in prob.free],
+    blob = {"free": [f.key if not f.tied else [*f.keys] for f in prob.free],
             "runs": {k: [str(r.file), r.data, r.metrics] for k, r in prob.runs.items()},
             "targets": [(t.name, t.kind, t.set, t.weight, t.value, t.metric, t.reference, t.claim,
                          None if t.time is None else [t.time.tolist(), {k: v.tolist() for k, v in t.measured.items()}])
