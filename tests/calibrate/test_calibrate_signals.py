@@ -21,7 +21,8 @@ def rows(path):
         return list(csv.DictReader(f))
 
 
-@pytest.mark.parametrize("how", ["SIGINT to the process group", "SIGTERM to the calibration process"])
+@pytest.mark.parametrize("how", ["SIGINT to the process group", "SIGINT to the calibration process",
+                                 "SIGTERM to the calibration process"])
 def test_signal_keeps_the_evaluations_and_resume_goes_on(tmp_path, how):
     measured(tmp_path)
     cal = calibration(tmp_path, FREE, budget=30)
@@ -34,10 +35,10 @@ def test_signal_keeps_the_evaluations_and_resume_goes_on(tmp_path, how):
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
         time.sleep(0.05)
     sig = signal.SIGINT if how.startswith("SIGINT") else signal.SIGTERM
-    if sig == signal.SIGINT:
+    if how.endswith("group"):
         os.killpg(proc.pid, sig)  # Ctrl-C: every process of the group
     else:
-        proc.send_signal(sig)  # a scheduler's SIGTERM reaches this process only
+        proc.send_signal(sig)  # a scheduler's SIGTERM, or a kill -INT, reaches this process only
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 128 + sig, err
     last = err.strip().splitlines()[-1]
