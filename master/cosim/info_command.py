@@ -22,6 +22,9 @@ def run(a) -> int:
     print("  capabilities: " + ", ".join(f"{k}={'yes' if v else 'no'}" for k, v in m.capabilities.items()))
     if m.sampled_inputs:
         print("  sampled at each step's start (held at t_n under extrapolation): " + ", ".join(m.sampled_inputs))
+    if m.arrays:
+        print("  arrays (one variable per element, row-major): " + ", ".join(
+            f"{name}[{','.join(map(str, shape))}]" for name, shape in m.arrays.items()))
     rows = [("name", "causality", "variability", "type", "unit", "start", "description")]
     for v in m.variables.values():
         rows.append((v.name, v.causality, v.variability, v.fmi_type or v.type, v.unit or "",

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .results import read_header
 from .scenario import close, split_ref
 
 FORMATS = (".png", ".svg", ".pdf")
@@ -30,7 +31,7 @@ class Run:
         if not csv.is_file():
             raise InputError(f"{self.dir}: no timeseries.csv (not a flapcosim results folder)")
         with open(csv) as f:
-            self.columns = f.readline().strip().split(",")
+            self.columns = read_header(f.readline())
         if not self.columns or self.columns[0] != "time":
             raise InputError(f"{csv}: the first column is not 'time'")
         try:

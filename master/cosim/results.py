@@ -112,10 +112,22 @@ def make_dir(out_dir: Path) -> Path:
     return out_dir
 
 
+def csv_header(columns: list[str]) -> str:
+    """The CSV header: a name with a comma (an element of an FMI 3.0 matrix, `inst.m[1,2]`) quoted (RFC 4180)."""
+    return ",".join('"' + c.replace('"', '""') + '"' if "," in c or '"' in c else c for c in columns)
+
+
+def read_header(line: str) -> list[str]:
+    """The column names of a timeseries.csv header line (csv_header's)."""
+    import csv
+
+    return next(csv.reader([line.strip()]), [])
+
+
 def write(result: RunResult, out_dir: Path) -> None:
     """Write both files of a finished result at once (sweeps, or a run without a live writer)."""
     out_dir = make_dir(out_dir)
-    header = ",".join(result.columns)
+    header = csv_header(result.columns)
     np.savetxt(out_dir / "timeseries.csv", result.data, delimiter=",", header=header, comments="", fmt="%.17g")
     write_meta(result, out_dir)
 
@@ -145,7 +157,7 @@ class LiveFiles:
     def start(self, result: RunResult) -> None:
         self._f = open(self.csv_path, "wb", buffering=0)
         self._fmt = ",".join(["%.17g"] * len(result.columns)) + "\n"
-        self._pending = [",".join(result.columns) + "\n"]
+        self._pending = [csv_header(result.columns) + "\n"]
         self._write()
 
     def add(self, row) -> None:

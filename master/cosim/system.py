@@ -131,6 +131,22 @@ def settable_before_init(v: Variable) -> bool:
     return v.variability != "constant" and effective_initial(v) in ("exact", "approx")
 
 
+def _array_elements(name: str, shape: tuple[int, ...], value, where: str, problems: list) -> dict:
+    """A whole array's value (a list, nested row by row for more dimensions) as {element name: value}."""
+    import math
+
+    from .slaves.fmi2 import element_names
+
+    flat = list(value) if isinstance(value, (list, tuple)) else None
+    while flat is not None and any(isinstance(x, (list, tuple)) for x in flat):
+        flat = [y for x in flat for y in (x if isinstance(x, (list, tuple)) else [x])]
+    if flat is None or len(flat) != math.prod(shape):
+        problems.append(f"{where}: the array '{name}' has shape {list(shape)}: expected a list of"
+                        f" {math.prod(shape)} values, got {value!r}")
+        return {}
+    return dict(zip(element_names(name, shape), flat))
+
+
 def type_problem(v: Variable, value) -> str | None:
     ok = {
         "Real": isinstance(value, (int, float)) and not isinstance(value, bool),
@@ -268,11 +284,23 @@ def describe(sc: Scenario) -> System:
         if inst not in models:
             continue
         vars_ = models[inst].variables
-        for name, value in spec["parameters"].items():
+        params = {}
+        for name, value in spec["parameters"].items():  # a whole FMI 3.0 array stands for its elements
+            if name not in vars_ and name in models[inst].arrays:
+                params.update(_array_elements(name, models[inst].arrays[name], value,
+                                              f"{f}: {key_path('fmus', inst, 'parameters', name)}", problems))
+            else:
+                params[name] = value
+        spec["parameters"] = params
+        for name, value in params.items():
             where = f"{f}: {key_path('fmus', inst, 'parameters', name)}"
             v = vars_.get(name)
             if v is None:
                 problems.append(f"{where}: instance '{inst}' has no variable {name!r}{close(name, vars_)}")
+                continue
+            if v.structural:
+                problems.append(f"{where}: a structural parameter (it sizes {v.structural}): the master uses"
+                                f" its start value {v.start}")
                 continue
             if not settable_before_init(v):
                 problems.append(f"{where}: cannot be set (causality {v.causality}, variability {v.variability},"

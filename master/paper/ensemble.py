@@ -24,6 +24,7 @@ import numpy as np
 
 from ..cosim import interrupt
 from ..cosim.errors import InputError, Interrupted, SimulationError
+from ..cosim.results import read_header
 
 HOLDS, FAILS = 0.9, 0.1  # the verdict thresholds on the share of members in which a claim holds
 PREFIXES = (8, 16, 32)  # convergence: the verdicts over the first N members (Sobol prefixes are designs too)
@@ -149,7 +150,7 @@ def read_series(job: dict):
     pdir = Path(job["out"])
     meta = json.loads((pdir / "run.json").read_text())
     with open(pdir / "timeseries.csv") as f:
-        columns = f.readline().strip().split(",")
+        columns = read_header(f.readline())
         flat = np.fromstring(f.read().replace("\n", ","), sep=",")  # 10x np.loadtxt's speed
     data = flat.reshape(-1, len(columns))
     inputs = meta["scenario"].get("inputs", {})

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 from ..cosim.errors import FlapcosimError
+from ..cosim.results import read_header
 
 def compute_metrics(metric_specs, columns: list[str], data) -> tuple[dict, str]:
     """Each metric of a recorded run; the first metric that cannot be computed gives the error message."""
@@ -67,7 +68,7 @@ def read_timeseries(path: Path):
     import numpy as np
 
     with open(path) as f:
-        columns = f.readline().strip().split(",")
+        columns = read_header(f.readline())
     return columns, np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
 
 

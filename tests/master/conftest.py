@@ -71,7 +71,7 @@ def me_fmus(tmp_path_factory):
 @pytest.fixture(scope="session")
 def fmi3_fmus(tmp_path_factory):
     """The FMI 3.0 test FMUs written in C (tests/master/fmi3_fmu): the staircase (co-simulation) and
-    the bouncing ball (Model Exchange); name -> FMU path."""
+    the bouncing ball (Model Exchange), the decays with array variables (both); name -> FMU path."""
     import fmpy
 
     cc = shutil.which("cc") or shutil.which("gcc")
@@ -80,7 +80,7 @@ def fmi3_fmus(tmp_path_factory):
     src = HERE / "fmi3_fmu"
     out = tmp_path_factory.mktemp("fmi3_fmu")
     fmus = {}
-    for name in ("stairs3", "ball3"):
+    for name in ("stairs3", "ball3", "decay3"):
         lib = out / f"{name}.so"
         subprocess.run([cc, "-shared", "-fPIC", "-O2", "-fvisibility=hidden",
                         f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(src / f"{name}.c"), "-o", str(lib), "-lm"],

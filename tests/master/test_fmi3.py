@@ -142,13 +142,11 @@ def test_fmi3_bad_input_is_one_line(tmp_path, fmi3_stairs):
     assert p.returncode == 2 and "instance 's' has no variable 'stepp' (did you mean 'step'" in p.stderr, p.stderr
     with pytest.raises(InputError, match="has no Model Exchange interface"):
         read_model(fmi3_stairs, "me")
-    # an FMU with a clock, or an array variable: refused by name
+    # an FMU with a clock: refused by name (arrays: test_fmi3_arrays.py)
     with zipfile.ZipFile(fmi3_stairs) as z:
         text, lib = z.read("modelDescription.xml").decode(), z.read("binaries/x86_64-linux/stairs3.so")
     for extra, message in [('<Clock name="tick" valueReference="20" causality="input" variability="discrete"/>',
-                            "variable 'tick': Clock variables (clocks) are not supported"),
-                           ('<Float64 name="v" valueReference="21" causality="output" variability="continuous">'
-                            '<Dimension start="3"/></Float64>', "variable 'v': array variables are not supported")]:
+                            "variable 'tick': Clock variables (clocks) are not supported")]:
         fmu = tmp_path / "bad.fmu"
         with zipfile.ZipFile(fmu, "w") as z:
             z.writestr("modelDescription.xml", text.replace("</ModelVariables>", extra + "</ModelVariables>"))

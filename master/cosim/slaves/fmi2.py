@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import itertools
+import math
 import os
 import shutil
 import tempfile
@@ -47,8 +49,11 @@ class Variable:
     description: str | None
     dependencies: list[str] | None = None  # outputs: inputs it depends on directly; None = all
     items: dict[str, int] | None = None  # Enumeration: item name -> value
+    structural: str | None = None  # FMI 3.0 structural parameter: the arrays it sizes
     nominal: float = 1.0  # Real: the magnitude step control scales by (FMI default 1)
     fmi_type: str | None = None  # FMI 3.0: the variable's own type (Float32, Int8 ...); `type` is the master's
+    element: tuple[int, int, int] | None = None  # an element of an FMI 3.0 array: (the array's value reference,
+    #   its index in the array's row-major order, the array's size); `vr` is then a key of the master's own
 
 
 @dataclass
@@ -72,6 +77,7 @@ class ModelInfo:
     interfaces: tuple[str, ...] = ("cs",)  # the interfaces the FMU has
     n_states: int = 0  # model exchange: continuous states and event indicators
     n_indicators: int = 0
+    arrays: dict[str, tuple[int, ...]] = field(default_factory=dict)  # FMI 3.0 array name -> its shape
 
 
 def sha256_of(path: Path) -> str:
@@ -122,6 +128,13 @@ def read_model(path: Path, interface: str | None = None) -> ModelInfo:
         units[u.name] = (exps, 1.0 if b is None else b.factor, 0.0 if b is None else b.offset)
     variables = {}
     fmi3 = md.fmiVersion == "3.0"
+    arrays: dict[str, tuple[int, ...]] = {}
+    sized: dict[str, list[str]] = {}  # structural parameter -> the arrays it sizes
+    for v in md.modelVariables:
+        for d in v.dimensions:
+            if getattr(d, "variable", None) is not None and v.name not in sized.setdefault(d.variable.name, []):
+                sized[d.variable.name].append(v.name)
+    sizing = {name: ", ".join(arrays) for name, arrays in sized.items()}
     for v in md.modelVariables:
         unit = v.unit if v.unit else (v.declaredType.unit if v.declaredType is not None else None)
         type_ = v.type
@@ -129,22 +142,36 @@ def read_model(path: Path, interface: str | None = None) -> ModelInfo:
             if v.causality == "independent":
                 continue
             type_ = FMI3_TYPES.get(v.type)
-            if type_ is None or v.dimensions:
-                what = "array variables" if v.dimensions else f"{v.type} variables" + (
-                    " (clocks)" if v.type == "Clock" else "")
+            if type_ is None:
+                what = f"{v.type} variables" + (" (clocks)" if v.type == "Clock" else "")
                 raise InputError(f"{path}: variable '{v.name}': {what} are not supported")
-        variables[v.name] = Variable(
-            v.name, v.valueReference, type_, v.causality, v.variability, v.initial,
-            v.start, unit, v.description, nominal=_nominal(v), fmi_type=v.type if fmi3 else None,
-        )
-        if v.type == "Enumeration" and v.declaredType is not None:
-            variables[v.name].items = {i.name: int(i.value) for i in v.declaredType.items}
+        items = ({i.name: int(i.value) for i in v.declaredType.items}
+                 if v.type == "Enumeration" and v.declaredType is not None else None)
+
+        def var(name, vr, start, element=None):
+            return Variable(name, vr, type_, v.causality, v.variability, v.initial, start, unit, v.description,
+                            items=items, nominal=_nominal(v), fmi_type=v.type if fmi3 else None, element=element,
+                            structural=sizing.get(v.name))
+
+        if fmi3 and v.dimensions:
+            shape = tuple(int(n) for n in v.shape)
+            arrays[v.name] = shape
+            for k, name in enumerate(element_names(v.name, shape)):
+                variables[name] = var(name, _ELEMENT_KEYS + len(variables), _element_start(v.start, k, shape),
+                                      (v.valueReference, k, math.prod(shape)))
+        else:
+            variables[v.name] = var(v.name, v.valueReference, v.start)
     for u in md.outputs:
-        if u.variable.name in variables and u.dependencies is not None:
-            deps = u.dependencies
-            if interface == "me":  # an ME output may depend on states too: the master needs its inputs only
-                deps = [d for d in deps if d.causality == "input"]
-            variables[u.variable.name].dependencies = [d.name for d in deps]
+        if u.dependencies is None:
+            continue
+        deps = u.dependencies
+        if interface == "me":  # an ME output may depend on states too: the master needs its inputs only
+            deps = [d for d in deps if d.causality == "input"]
+        names = [n for d in deps for n in (element_names(d.name, arrays[d.name]) if d.name in arrays else [d.name])]
+        for out in (element_names(u.variable.name, arrays[u.variable.name]) if u.variable.name in arrays
+                    else [u.variable.name]):
+            if out in variables:
+                variables[out].dependencies = names
     cs = md.coSimulation if interface == "cs" else md.modelExchange
     de = md.defaultExperiment
     caps = {
@@ -159,8 +186,27 @@ def read_model(path: Path, interface: str | None = None) -> ModelInfo:
         path, sha256_of(path), md.fmiVersion, md.modelName, cs.modelIdentifier, md.guid,
         md.generationTool, variables, units, caps, md, _sampled_inputs(path),
         float(de.stepSize) if de is not None and de.stepSize not in (None, "") else None,
-        interface, have, int(md.numberOfContinuousStates or 0), int(md.numberOfEventIndicators or 0),
+        interface, have, int(md.numberOfContinuousStates or 0), int(md.numberOfEventIndicators or 0), arrays,
     )
+
+
+_ELEMENT_KEYS = 1 << 32  # the master's keys of array elements: above every FMI value reference (32 bit)
+
+
+def element_names(name: str, shape: tuple[int, ...]) -> list[str]:
+    """The names of an FMI 3.0 array's elements in row-major order, as the master shows them:
+    `v[1]`, `v[2]`; `m[1,1]`, `m[1,2]`, ... (indices from 1, as FMI 3.0's structured names)."""
+    return [f"{name}[{','.join(map(str, k))}]" for k in itertools.product(*(range(1, n + 1) for n in shape))]
+
+
+def _element_start(start, k: int, shape: tuple[int, ...]):
+    """The start value of element k of an array whose start attribute lists its values (or one for all)."""
+    if start is None:
+        return None
+    values = start.split() if isinstance(start, str) else list(start) if isinstance(start, (list, tuple)) else [start]
+    if len(values) == math.prod(shape):
+        return values[k]
+    return values[0] if len(values) == 1 else None
 
 
 def _nominal(v) -> float:

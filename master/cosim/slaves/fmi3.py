@@ -48,6 +48,7 @@ class FMI3Slave:
         self._instantiated = False
         self._call("instantiate", lambda: self._fmu.instantiate(loggingOn=log is not None, logMessage=on_log))
         self._instantiated = True
+        self._arrays: dict[int, list] = {}  # array vr -> the values the master last set (set_value)
         f = self._fmu
         self._component = f.component
         self._get64, self._set64 = f.dll.fmi3GetFloat64, f.dll.fmi3SetFloat64
@@ -99,15 +100,40 @@ class FMI3Slave:
 
     def reset(self):
         self._call("reset", self._fmu.reset)
+        self._arrays.clear()  # back to the start values
 
     # -- values by name (set-up, recording) --------------------------------
+    # An array element (Variable.element) is read and written with its whole array: fmpy's calls
+    # with nValues = the array's size.  The values the master last set of each array it writes (its
+    # inputs and parameters: only the master changes them) are kept, so that setting one element
+    # writes the others unchanged.
     def _fmi_type(self, var_or_type) -> str:
         return _GETTERS[var_or_type.fmi_type] if isinstance(var_or_type, Variable) else var_or_type
 
     def set_value(self, var: Variable, value):
         t = self._fmi_type(var)
         convert = {"Float64": float, "Float32": float, "Boolean": bool, "String": str}.get(t, int)
-        self._call(f"set{t}", lambda: getattr(self._fmu, f"set{t}")([var.vr], [convert(value)]))
+        if var.element is None:
+            self._call(f"set{t}", lambda: getattr(self._fmu, f"set{t}")([var.vr], [convert(value)]))
+            return
+        vr, k, _ = var.element
+        values = self._array_values(vr)
+        values[k] = convert(value)
+        self._call(f"set{t}", lambda: getattr(self._fmu, f"set{t}")([vr], values))
+
+    def _array_values(self, vr: int) -> list:
+        """The values the master last set of the array `vr` (at first: the start values)."""
+        values = self._arrays.get(vr)
+        if values is None:
+            members = sorted((v for v in self.info.variables.values() if v.element and v.element[0] == vr),
+                             key=lambda v: v.element[1])
+            t = _GETTERS[members[0].fmi_type]
+            convert = {"Float64": float, "Float32": float, "Boolean": _boolean, "String": str}.get(t, int)
+            values = self._arrays[vr] = [convert(0 if m.start is None else m.start) for m in members]
+        return values
+
+    def _get_array(self, t: str, vr: int, size: int) -> list:
+        return self._call(f"get{t}", lambda: getattr(self._fmu, f"get{t}")([vr], size))
 
     def get_values(self, type_: str, vrs: list[int]) -> list:
         """Values of variables of one master type; the FMI 3.0 type is looked up per variable."""
@@ -118,16 +144,19 @@ class FMI3Slave:
             if v is None:
                 raise InputError(f"instance '{self.name}': no {type_} variable with value reference {vr}")
             t = _GETTERS[v.fmi_type]
-            value = self._call(f"get{t}", lambda: getattr(self._fmu, f"get{t}")([vr]))[0]
+            if v.element is None:
+                value = self._call(f"get{t}", lambda: getattr(self._fmu, f"get{t}")([vr]))[0]
+            else:
+                value = self._get_array(t, v.element[0], v.element[2])[v.element[1]]
             out.append(value.decode() if isinstance(value, bytes) else value)
         return out
 
     # -- hot path (do_step: CoSimulation3Slave; Model Exchange: me.ModelExchange3Slave) --------
     def real_port(self, vrs: list[int], buffer: np.ndarray):
-        types = {v.vr: v.fmi_type for v in self.info.variables.values() if v.type == "Real"}
-        if all(types.get(vr) == "Float64" for vr in vrs):
+        by_vr = {v.vr: v for v in self.info.variables.values() if v.type == "Real"}
+        if all(vr in by_vr and by_vr[vr].fmi_type == "Float64" and by_vr[vr].element is None for vr in vrs):
             return Float64Port(self, vrs, buffer)
-        return _MixedPort(self, vrs, buffer, [types.get(vr, "Float64") for vr in vrs])
+        return _MixedPort(self, buffer, [by_vr[vr] for vr in vrs])
 
 
     # -- FMU state -------------------------------------------------------------
@@ -198,19 +227,38 @@ class Float64Port:
 
 
 class _MixedPort:
-    """Real variables of one FMI 3.0 slave of which some are Float32: each through its own type."""
+    """Real variables of one FMI 3.0 slave of which some are Float32 or array elements: each scalar
+    through its own type, each array read or written whole, once per port read or write."""
 
-    def __init__(self, slave: FMI3Slave, vrs: list[int], buffer: np.ndarray, types: list[str]):
+    def __init__(self, slave: FMI3Slave, buffer: np.ndarray, variables: list[Variable]):
         self.slave, self.values = slave, buffer
-        self._items = list(enumerate(zip(vrs, types)))
+        self._scalars = [(i, v.vr, v.fmi_type) for i, v in enumerate(variables) if v.element is None]
+        self._arrays: dict[int, tuple[str, int, list]] = {}  # array vr -> (type, size, [(port index, element)])
+        for i, v in enumerate(variables):
+            if v.element is not None:
+                vr, k, size = v.element
+                self._arrays.setdefault(vr, (v.fmi_type, size, []))[2].append((i, k))
 
     def read(self) -> np.ndarray:
-        f = self.slave._fmu
-        for i, (vr, t) in self._items:
-            self.values[i] = self.slave._call(f"get{t}", lambda: getattr(f, f"get{t}")([vr]))[0]
-        return self.values
+        f, values = self.slave._fmu, self.values
+        for i, vr, t in self._scalars:
+            values[i] = self.slave._call(f"get{t}", lambda: getattr(f, f"get{t}")([vr]))[0]
+        for vr, (t, size, items) in self._arrays.items():
+            got = self.slave._get_array(t, vr, size)
+            for i, k in items:
+                values[i] = got[k]
+        return values
 
     def write(self):
-        f = self.slave._fmu
-        for i, (vr, t) in self._items:
-            self.slave._call(f"set{t}", lambda: getattr(f, f"set{t}")([vr], [float(self.values[i])]))
+        f, values = self.slave._fmu, self.values
+        for i, vr, t in self._scalars:
+            self.slave._call(f"set{t}", lambda: getattr(f, f"set{t}")([vr], [float(values[i])]))
+        for vr, (t, _, items) in self._arrays.items():
+            array = self.slave._array_values(vr)
+            for i, k in items:
+                array[k] = float(values[i])
+            self.slave._call(f"set{t}", lambda: getattr(f, f"set{t}")([vr], array))
+
+
+def _boolean(value) -> bool:
+    return value.lower() in ("true", "1") if isinstance(value, str) else bool(value)
