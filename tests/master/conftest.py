@@ -89,6 +89,10 @@ def fmi3_fmus(tmp_path_factory):
         with zipfile.ZipFile(fmu, "w") as z:
             z.write(src / f"{name}.xml", "modelDescription.xml")
             z.write(lib, f"binaries/x86_64-linux/{name}.so")
+    fmus["stairs3_events"] = out / "stairs3_events.fmu"  # the staircase with event mode (hasEventMode)
+    with zipfile.ZipFile(fmus["stairs3_events"], "w") as z:
+        z.write(src / "stairs3_events.xml", "modelDescription.xml")
+        z.write(out / "stairs3.so", "binaries/x86_64-linux/stairs3.so")
     return fmus
 
 

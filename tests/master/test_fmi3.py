@@ -32,12 +32,12 @@ def stairs_x(t, height=1.0, switch=None):
     return np.array([height * sum(max(0.0, tt - s) for s in switch) for tt in t])
 
 
-def toml(tmp_path, fmu, params="", extra_exp="", name="s3.toml"):
+def toml(tmp_path, fmu, params="", extra_exp="", name="s3.toml", step=0.01):
     path = tmp_path / name
     path.write_text(f"""
 [experiment]
 stop = 1.0
-step = 0.01
+step = {step}
 {extra_exp}
 [fmus.s]
 fmu = "{fmu}"
@@ -53,7 +53,8 @@ def test_fmi3_variables_are_read_with_their_types(fmi3_stairs):
     got = {n: (v.type, v.fmi_type) for n, v in m.variables.items()}
     assert got == {"x": ("Real", "Float64"), "y": ("Real", "Float64"), "T": ("Real", "Float64"),
                    "step": ("Real", "Float32"), "events": ("Integer", "Int32"), "frozen": ("Boolean", "Boolean"),
-                   "label": ("String", "String"), "end_at": ("Real", "Float64")}  # the independent time is not one
+                   "label": ("String", "String"), "end_at": ("Real", "Float64"),
+                   "handled": ("Integer", "Int32"), "rogue": ("Boolean", "Boolean")}  # the independent time is not one
     assert m.capabilities["canGetAndSetFMUstate"]
 
 
@@ -183,3 +184,35 @@ relative_tolerance = 1e-9
     assert stats["state_events"] == 6
     iso = run_scenario(load(ball(fmi3_fmus["ball3"], "b3.toml"), isolate=True))
     assert iso.ok and np.array_equal(iso["ball.h"], r3["ball.h"])
+
+
+def test_fmi3_cs_event_mode_and_early_return_step_the_staircase_exactly(tmp_path, fmi3_fmus):
+    """stairs3 with hasEventMode returns early at each event inside a step (eventHandlingNeeded), and the
+    master's event iteration steps it up (fmi3UpdateDiscreteStates); at step 0.05 the events at k T fall
+    inside steps and on step ends (13 T = 0.65).  The same staircase as the FMU's own event handling."""
+    plain = run_scenario(load(toml(tmp_path, fmi3_fmus["stairs3"], name="p.toml", step=0.05)))
+    path = toml(tmp_path, fmi3_fmus["stairs3_events"], name="e.toml", step=0.05)
+    assert read_model(fmi3_fmus["stairs3_events"]).capabilities["hasEventMode"]
+    for isolate in (False, True):
+        r = run_scenario(load(path, isolate=isolate))
+        assert r.ok, r.message
+        t = r["time"]
+        k = np.floor(t / T + 1e-9)
+        assert np.array_equal(r["s.events"], k) and np.array_equal(r["s.y"], k)
+        assert np.array_equal(r["s.handled"], k) and not plain["s.handled"].any()  # by the master's event mode
+        assert np.max(np.abs(r["s.x"] - stairs_x(t))) < 1e-12
+        assert np.max(np.abs(r["s.x"] - plain["s.x"])) < 1e-12
+    # iterated: every pass restores the state and repeats the step with its events
+    it = run_scenario(load(toml(tmp_path, fmi3_fmus["stairs3_events"], extra_exp="iterations = 2", name="it.toml",
+                                step=0.05)))
+    assert it.ok and np.array_equal(it["s.handled"], r["s.handled"]) and np.array_equal(it["s.x"], r["s.x"])
+
+
+def test_fmi3_cs_early_return_without_event_mode_fails_with_a_message(tmp_path, fmi3_stairs):
+    out = tmp_path / "out"
+    p = flapcosim("run", toml(tmp_path, fmi3_stairs, "rogue = true", step=0.05), "--quiet", "--out", out)
+    assert p.returncode == 1, p.stderr
+    assert ("instance 's': fmi3DoStep returned early (earlyReturn) at 0.13 s, though it has no event mode and the"
+            " master instantiated it with eventModeUsed = earlyReturnAllowed = false; at t=0.1 s") in p.stderr, p.stderr
+    rows = np.genfromtxt(out / "timeseries.csv", delimiter=",", names=True)
+    assert rows["time"][-1] == pytest.approx(0.1)  # the results so far are kept

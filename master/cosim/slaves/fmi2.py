@@ -182,6 +182,8 @@ def read_model(path: Path, interface: str | None = None) -> ModelInfo:
     }
     if interface == "me":
         caps["needsCompletedIntegratorStep"] = bool(cs.needsCompletedIntegratorStep)
+    elif fmi3:
+        caps["hasEventMode"] = bool(cs.hasEventMode)  # fmi3DoStep may ask for event handling, return early
     return ModelInfo(
         path, sha256_of(path), md.fmiVersion, md.modelName, cs.modelIdentifier, md.guid,
         md.generationTool, variables, units, caps, md, _sampled_inputs(path),

@@ -7,8 +7,16 @@ variable read and written with the function of its own type (`Variable.fmi_type`
 Float64 variables go straight to fmi3GetFloat64 / fmi3SetFloat64 on the master's buffers; a port
 with a Float32 variable goes through fmpy.  The FMI 3.0 call order: instantiate -> (set start
 values) -> enterInitializationMode(start, stop) -> exitInitializationMode -> (doStep)* ->
-terminate -> freeInstance; no event mode (eventModeUsed = false), no early return.
-fmi3DoStep's terminateSimulation ends the run as FMI 2.0's fmi2Terminated does (`Terminated`).
+terminate -> freeInstance.  fmi3DoStep's terminateSimulation ends the run as FMI 2.0's
+fmi2Terminated does (`Terminated`).
+
+Events of a co-simulation FMU: one with hasEventMode is instantiated with eventModeUsed and
+earlyReturnAllowed; where fmi3DoStep returns eventHandlingNeeded the master runs the event iteration
+(fmi3EnterEventMode, fmi3UpdateDiscreteStates until no new discrete states are needed,
+fmi3EnterStepMode) with the inputs held, and where it returns early (earlyReturn) it continues the
+step from lastSuccessfulTime, so that the master's step ends where it asked.  An FMU without event
+mode handles its events itself: one that asks for event handling or returns early all the same
+breaks the standard, and its step fails with a message.
 """
 
 from __future__ import annotations
@@ -46,7 +54,8 @@ class FMI3Slave:
                     (message or b"").decode(errors="replace"))
 
         self._instantiated = False
-        self._call("instantiate", lambda: self._fmu.instantiate(loggingOn=log is not None, logMessage=on_log))
+        self._call("instantiate", lambda: self._fmu.instantiate(loggingOn=log is not None, logMessage=on_log,
+                                                                **self._instantiate_options()))
         self._instantiated = True
         self._arrays: dict[int, list] = {}  # array vr -> the values the master last set (set_value)
         f = self._fmu
@@ -55,6 +64,9 @@ class FMI3Slave:
         for fn in (self._get64, self._set64):
             fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p, ctypes.c_size_t]
             fn.restype = ctypes.c_int
+
+    def _instantiate_options(self) -> dict:
+        return {}
 
     # -- error choke point -------------------------------------------------
     def _fail(self, function: str, detail: str) -> SimulationError:
@@ -177,9 +189,10 @@ class FMI3Slave:
 
 
 class CoSimulation3Slave(FMI3Slave):
-    """One FMI 3.0 co-simulation instance: the FMU steps itself (fmi3DoStep, no event mode)."""
+    """One FMI 3.0 co-simulation instance: the FMU steps itself (fmi3DoStep), with event mode where it has it."""
 
     def __init__(self, name: str, info: ModelInfo, log: LogSink | None = None):
+        self._event_mode = info.capabilities.get("hasEventMode", False)
         super().__init__(name, info, log)
         self._do_step = self._fmu.dll.fmi3DoStep
         self._do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool] + [ctypes.c_void_p] * 4
@@ -190,13 +203,68 @@ class CoSimulation3Slave(FMI3Slave):
         base = ctypes.addressof(self._flags)
         self._step_out = (base, base + size, base + 2 * size, ctypes.addressof(self._last))
 
+    def _instantiate_options(self) -> dict:
+        return {"eventModeUsed": self._event_mode, "earlyReturnAllowed": self._event_mode}
+
     def do_step(self, t: float, h: float):
         self.time = t
         status = self._do_step(self._component, t, h, True, *self._step_out)
         if status > 1:
             raise self._fail("fmi3DoStep", f"returned {STATUS.get(status, status)}")
-        if self._flags[1]:  # terminateSimulation
+        flags = self._flags
+        if flags[1]:  # terminateSimulation
             raise Terminated(self.name, t, self._last.value)
+        if flags[0] or flags[2]:  # eventHandlingNeeded, earlyReturn
+            self._events(t, t + h)
+
+    def _events(self, t: float, t_end: float):
+        """The rest of a step in which the FMU asked for event handling or returned early."""
+        flags, stalled = self._flags, 0
+        for _ in range(MAX_STEP_EVENTS):
+            last = self._last.value
+            if not self._event_mode:
+                what = "asked for event handling (eventHandlingNeeded)" if flags[0] else "returned early (earlyReturn)"
+                raise self._fail("fmi3DoStep", f"{what} at {last:.12g} s, though it has no event mode and the master"
+                                               f" instantiated it with eventModeUsed = earlyReturnAllowed = false;")
+            if flags[0]:
+                self.time = last
+                self._event_iteration(t, last)
+            if not flags[2] or last >= t_end:
+                self.time = t
+                return
+            stalled = stalled + 1 if last <= self.time else 0
+            if stalled > ZENO_RETURNS:
+                raise self._fail("fmi3DoStep", f"returned early {ZENO_RETURNS} times in a row at {last:.12g} s"
+                                               f" without advancing;")
+            self.time = last
+            status = self._do_step(self._component, last, t_end - last, True, *self._step_out)
+            if status > 1:
+                raise self._fail("fmi3DoStep", f"returned {STATUS.get(status, status)}")
+            if flags[1]:
+                raise Terminated(self.name, t, self._last.value)
+            if not (flags[0] or flags[2]):
+                self.time = t
+                return
+        raise self._fail("fmi3DoStep", f"more than {MAX_STEP_EVENTS} events or early returns in one step;")
+
+    def _event_iteration(self, t_step: float, te: float):
+        """fmi3EnterEventMode, fmi3UpdateDiscreteStates until no new discrete states are needed, fmi3EnterStepMode."""
+        self._call("enterEventMode", self._fmu.enterEventMode)
+        for _ in range(MAX_EVENT_ITERATIONS):
+            need, terminate, *_ = self._call("updateDiscreteStates", self._fmu.updateDiscreteStates)
+            if terminate:
+                raise Terminated(self.name, t_step, te)
+            if not need:
+                break
+        else:
+            raise self._fail("the event iteration:", f"asked for new discrete states {MAX_EVENT_ITERATIONS} times"
+                                                      f" in a row (the event iteration does not converge)")
+        self._call("enterStepMode", self._fmu.enterStepMode)
+
+
+MAX_EVENT_ITERATIONS = 1000  # fmi3UpdateDiscreteStates passes at one event (as me.py)
+MAX_STEP_EVENTS = 100_000  # events and early returns in one step of the master
+ZENO_RETURNS = 10  # early returns in a row that do not advance
 
 
 class Float64Port:

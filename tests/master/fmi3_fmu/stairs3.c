@@ -3,7 +3,13 @@
  * variable of each of the FMI 3.0 types the master reads.  Value references: 0 x (Float64 output),
  * 1 y (Float64 output), 2 T (Float64 parameter), 3 step (Float32 parameter), 4 events (Int32
  * output), 5 frozen (Boolean parameter: no steps), 6 label (String parameter), 7 end_at (Float64
- * parameter: a step reaching it ends the simulation, < 0 never), 8 time (independent).
+ * parameter: a step reaching it ends the simulation, < 0 never), 8 time (independent), 9 handled
+ * (Int32 output: the events handled in event mode), 10 rogue (Boolean parameter: return early at an
+ * event even when the master did not allow it).
+ *
+ * Instantiated with eventModeUsed and earlyReturnAllowed (stairs3_events.xml declares hasEventMode),
+ * it returns early at each event inside a step with eventHandlingNeeded, and the staircase steps up
+ * in fmi3UpdateDiscreteStates; otherwise it handles its events inside fmi3DoStep.
  *
  * The functions the master does not call (Model Exchange, clocks, other integer types...) are
  * stubs that return fmi3Error: fmpy binds every fmi3 function when it loads a library.
@@ -20,7 +26,7 @@ typedef void (*fmi3LogMessageCallback)(fmi3InstanceEnvironment, fmi3Status, fmi3
 typedef struct {
     double x, y, T, end_at, time;
     float step;
-    int events, frozen, terminated;
+    int events, frozen, terminated, event_mode, early_allowed, pending, handled, rogue;
     char label[64];
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
@@ -42,6 +48,7 @@ EXPORT fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String toke
     S *s = calloc(1, sizeof(S));
     if (!s) return NULL;
     s->T = 0.13; s->step = 1.0f; s->end_at = -1; s->env = env; s->log = log;
+    s->event_mode = eventMode; s->early_allowed = earlyReturn;
     return s;
 }
 EXPORT void fmi3FreeInstance(fmi3Instance c) { free(c); }
@@ -53,6 +60,7 @@ EXPORT fmi3Status fmi3ExitInitializationMode(fmi3Instance c) { return fmi3OK; }
 EXPORT fmi3Status fmi3Terminate(fmi3Instance c) { return fmi3OK; }
 EXPORT fmi3Status fmi3Reset(fmi3Instance c) {
     S *s = c; s->x = s->y = 0; s->events = 0; s->terminated = 0; s->T = 0.13; s->step = 1.0f; s->end_at = -1;
+    s->pending = s->handled = s->rogue = 0;
     return fmi3OK;
 }
 
@@ -81,18 +89,27 @@ EXPORT fmi3Status fmi3SetFloat32(fmi3Instance c, const fmi3ValueReference vr[], 
     return fmi3OK;
 }
 EXPORT fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Int32 v[], size_t nv) {
-    for (size_t i = 0; i < n; i++) { if (vr[i] != 4) return bad(c, "bad Int32 reference"); v[i] = ((S *)c)->events; }
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != 4 && vr[i] != 9) return bad(c, "bad Int32 reference");
+        v[i] = vr[i] == 4 ? ((S *)c)->events : ((S *)c)->handled;
+    }
     return fmi3OK;
 }
 EXPORT fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Int32 v[], size_t nv) {
     return n ? bad(c, "no settable Int32") : fmi3OK;
 }
 EXPORT fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Boolean v[], size_t nv) {
-    for (size_t i = 0; i < n; i++) { if (vr[i] != 5) return bad(c, "bad Boolean reference"); v[i] = ((S *)c)->frozen; }
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != 5 && vr[i] != 10) return bad(c, "bad Boolean reference");
+        v[i] = vr[i] == 5 ? ((S *)c)->frozen : ((S *)c)->rogue;
+    }
     return fmi3OK;
 }
 EXPORT fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Boolean v[], size_t nv) {
-    for (size_t i = 0; i < n; i++) { if (vr[i] != 5) return bad(c, "bad Boolean reference"); ((S *)c)->frozen = v[i]; }
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != 5 && vr[i] != 10) return bad(c, "bad Boolean reference");
+        if (vr[i] == 5) ((S *)c)->frozen = v[i]; else ((S *)c)->rogue = v[i];
+    }
     return fmi3OK;
 }
 EXPORT fmi3Status fmi3GetString(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3String v[], size_t nv) {
@@ -113,12 +130,23 @@ EXPORT fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3B
     double t_end = t + h;
     *eventNeeded = fmi3False; *early = fmi3False; *terminate = fmi3False;
     s->time = t;
+    if (s->pending) return bad(s, "fmi3DoStep with an event not handled");
     while (s->time < t_end) {
         double next = (s->events + 1) * s->T, tn = t_end;
         if (!s->frozen && next < tn + 1e-9 * h) tn = next < tn ? next : tn;  /* an event within rounding of the end */
         s->x += (tn - s->time) * s->y;
         s->time = tn;
-        if (!s->frozen && tn >= next - 1e-9 * h) { s->events++; s->y = s->events * (double)s->step; }
+        if (!s->frozen && tn >= next - 1e-9 * h) {
+            int inside = tn < t_end - 1e-9 * h;
+            if (s->event_mode) {  /* the master's event mode steps the staircase (fmi3UpdateDiscreteStates) */
+                s->pending = 1; *eventNeeded = fmi3True;
+                if (inside && s->early_allowed) { *early = fmi3True; *last = tn; return fmi3OK; }
+                if (inside) return bad(s, "an event inside the step, and no early return allowed");
+                break;
+            }
+            s->events++; s->y = s->events * (double)s->step;
+            if (inside && s->rogue) { *early = fmi3True; *last = tn; return fmi3OK; }  /* against the standard */
+        }
         if (tn >= t_end) break;
     }
     s->time = t_end;
@@ -148,7 +176,15 @@ EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte b[], si
 /* not this FMU's: fmi3Error */
 EXPORT int fmi3InstantiateModelExchange(void) { return fmi3Error; }
 EXPORT int fmi3InstantiateScheduledExecution(void) { return fmi3Error; }
-EXPORT int fmi3EnterEventMode(void) { return fmi3Error; }
+EXPORT fmi3Status fmi3EnterEventMode(fmi3Instance c) { return ((S *)c)->event_mode ? fmi3OK : bad(c, "no event mode"); }
+EXPORT fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *needed, fmi3Boolean *terminate,
+        fmi3Boolean *nominals, fmi3Boolean *values, fmi3Boolean *nextDefined, fmi3Float64 *next) {
+    S *s = c;
+    *needed = *terminate = *nominals = *nextDefined = fmi3False; *next = 0; *values = s->pending;
+    if (s->pending) { s->pending = 0; s->events++; s->handled++; s->y = s->events * (double)s->step; }
+    return fmi3OK;
+}
+EXPORT fmi3Status fmi3EnterStepMode(fmi3Instance c) { return ((S *)c)->pending ? bad(c, "an event not handled") : fmi3OK; }
 EXPORT int fmi3GetInt8(void) { return fmi3Error; }
 EXPORT int fmi3GetUInt8(void) { return fmi3Error; }
 EXPORT int fmi3GetInt16(void) { return fmi3Error; }
@@ -182,7 +218,6 @@ EXPORT int fmi3SetIntervalFraction(void) { return fmi3Error; }
 EXPORT int fmi3SetShiftDecimal(void) { return fmi3Error; }
 EXPORT int fmi3SetShiftFraction(void) { return fmi3Error; }
 EXPORT int fmi3EvaluateDiscreteStates(void) { return fmi3Error; }
-EXPORT int fmi3UpdateDiscreteStates(void) { return fmi3Error; }
 EXPORT int fmi3EnterContinuousTimeMode(void) { return fmi3Error; }
 EXPORT int fmi3CompletedIntegratorStep(void) { return fmi3Error; }
 EXPORT int fmi3SetTime(void) { return fmi3Error; }
@@ -193,6 +228,5 @@ EXPORT int fmi3GetContinuousStates(void) { return fmi3Error; }
 EXPORT int fmi3GetNominalsOfContinuousStates(void) { return fmi3Error; }
 EXPORT int fmi3GetNumberOfEventIndicators(void) { return fmi3Error; }
 EXPORT int fmi3GetNumberOfContinuousStates(void) { return fmi3Error; }
-EXPORT int fmi3EnterStepMode(void) { return fmi3Error; }
 EXPORT int fmi3GetOutputDerivatives(void) { return fmi3Error; }
 EXPORT int fmi3ActivateModelPartition(void) { return fmi3Error; }

@@ -17,10 +17,15 @@
     <Boolean name="frozen" valueReference="5" causality="parameter" variability="fixed" start="false"/>
     <String name="label" valueReference="6" causality="parameter" variability="fixed"><Start value="stairs"/></String>
     <Float64 name="end_at" valueReference="7" causality="parameter" variability="fixed" start="-1" unit="s"/>
+    <Int32 name="handled" valueReference="9" causality="output" variability="discrete" initial="exact" start="0"
+      description="events handled in event mode"/>
+    <Boolean name="rogue" valueReference="10" causality="parameter" variability="fixed" start="false"
+      description="return early at an event even when not allowed"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="0"/>
     <Output valueReference="1"/>
     <Output valueReference="4"/>
+    <Output valueReference="9"/>
   </ModelStructure>
 </fmiModelDescription>
