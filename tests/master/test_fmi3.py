@@ -54,7 +54,8 @@ def test_fmi3_variables_are_read_with_their_types(fmi3_stairs):
     assert got == {"x": ("Real", "Float64"), "y": ("Real", "Float64"), "T": ("Real", "Float64"),
                    "step": ("Real", "Float32"), "events": ("Integer", "Int32"), "frozen": ("Boolean", "Boolean"),
                    "label": ("String", "String"), "end_at": ("Real", "Float64"),
-                   "handled": ("Integer", "Int32"), "rogue": ("Boolean", "Boolean")}  # the independent time is not one
+                   "handled": ("Integer", "Int32"), "rogue": ("Boolean", "Boolean"), "crash_at": ("Real", "Float64"),
+                   "crash_in": ("Integer", "Int32")}  # the independent time is not one
     assert m.capabilities["canGetAndSetFMUstate"]
 
 
@@ -216,3 +217,28 @@ def test_fmi3_cs_early_return_without_event_mode_fails_with_a_message(tmp_path, 
             " master instantiated it with eventModeUsed = earlyReturnAllowed = false; at t=0.1 s") in p.stderr, p.stderr
     rows = np.genfromtxt(out / "timeseries.csv", delimiter=",", names=True)
     assert rows["time"][-1] == pytest.approx(0.1)  # the results so far are kept
+
+
+@pytest.mark.parametrize("crash_in, call, at", [(1, "fmi3DoStep", 0.5), (2, "fmi3GetFloat64", 0.49),
+                                                (3, "fmi3GetInt32", 0.49)])  # a get: after the step from 0.49 s
+def test_a_crashing_isolated_fmi3_fmu_is_named_with_its_fmi3_call(tmp_path, fmi3_stairs, crash_in, call, at):
+    path = tmp_path / "crash.toml"
+    path.write_text(f"""
+[experiment]
+stop = 1.0
+step = 0.01
+[fmus.s]
+fmu = "{fmi3_stairs}"
+isolation = "process"
+[fmus.s.parameters]
+crash_at = 0.5
+crash_in = {crash_in}
+""")
+    out = tmp_path / "out"
+    p = flapcosim("run", path, "--quiet", "--out", out)
+    assert p.returncode == 1, p.stderr
+    line = p.stderr.strip().splitlines()[-1]
+    assert f"instance 's': {call}: the FMU's process died (signal SIGSEGV) at t={at:g} s" in line, line
+    assert json.loads((out / "run.json").read_text())["status"] == "failed"
+    rows = np.genfromtxt(out / "timeseries.csv", delimiter=",", names=True)
+    assert rows["time"][-1] == pytest.approx(at)  # the rows before the crash

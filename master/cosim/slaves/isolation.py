@@ -84,7 +84,8 @@ class IsolatedSlave:
         # the child's own start (Python, numpy, fmpy) is not an FMI call: no call_timeout for it
         if wire.read_frame(self._rep) is None:  # "ready"
             self._dead = f"its process died {self._exit_status()}"
-            raise SimulationError(f"instance '{self.name}': fmi2Instantiate: the FMU's process died on start "
+            raise SimulationError(f"instance '{self.name}': {wire.fmi_name(('instantiate',), info)}: the FMU's"
+                                  f" process died on start "
                                   f"{self._exit_status()}")
         self._request([("instantiate", self.name, str(info.path), logging, info.interface, options)])
 
@@ -98,7 +99,8 @@ class IsolatedSlave:
         self._step_held = False
         if self._dead:
             call = next((op for op in ops if op[0] == "step"), ops[-1])  # a held step, or what was asked
-            raise SimulationError(f"instance '{self.name}': {wire.fmi_name(call)}: {self._dead}", self.time)
+            raise SimulationError(f"instance '{self.name}': {wire.fmi_name(call, self.info)}: {self._dead}",
+                                  self.time)
         wire.INDEX.pack_into(self._index, 0, -1)
         try:
             binary = wire.binary(ops)
@@ -143,7 +145,7 @@ class IsolatedSlave:
 
     def _current_call(self, ops: list[tuple]) -> str:
         i = wire.INDEX.unpack_from(self._index, 0)[0]
-        return wire.fmi_name(ops[i] if 0 <= i < len(ops) else ops[-1])
+        return wire.fmi_name(ops[i] if 0 <= i < len(ops) else ops[-1], self.info)
 
     def _at(self) -> str:
         return "" if self.time is None else f" at t={self.time:.9g} s"
@@ -384,7 +386,8 @@ def _serve(req: int, rep: int, shm: int, parent: int) -> None:
         except FlapcosimError as e:
             reply = ("error", (type(e).__module__, type(e).__name__, str(e), e.__dict__), logs, b"")
         except Exception as e:  # a bug of ours here: the call fails, with its name
-            message = f"instance '{slave.name if slave else '?'}': {wire.fmi_name(op)}: {type(e).__name__}: {e}"
+            message = (f"instance '{slave.name if slave else '?'}': {wire.fmi_name(op, slave.info if slave else None)}:"
+                       f" {type(e).__name__}: {e}")
             reply = ("error", ("flapcosim.cosim.errors", "SimulationError", message, {"time": None}), logs, b"")
         if reply is None:
             wire.write_frame(rep, got, wire.BINARY)

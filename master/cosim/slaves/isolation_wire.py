@@ -33,21 +33,54 @@ FMI_NAMES = {
     "set_state": "fmi2SetFMUstate", "free_state": "fmi2FreeFMUstate",
     "serialize_state": "fmi2SerializeFMUstate", "deserialize_state": "fmi2DeSerializeFMUstate",
 }
+FMI3_NAMES = {  # FMI 3.0 has no fmi3SetupExperiment: its times go with fmi3EnterInitializationMode
+    "instantiate": "fmi3InstantiateCoSimulation", "setup_experiment": "fmi3EnterInitializationMode",
+    "enter_initialization_mode": "fmi3EnterInitializationMode",
+    "exit_initialization_mode": "fmi3ExitInitializationMode", "terminate": "fmi3Terminate",
+    "free": "fmi3FreeInstance", "reset": "fmi3Reset", "get_state": "fmi3GetFMUState",
+    "set_state": "fmi3SetFMUState", "free_state": "fmi3FreeFMUState",
+    "serialize_state": "fmi3SerializeFMUState", "deserialize_state": "fmi3DeserializeFMUState",
+}
 
 
-def fmi_name(op: tuple) -> str:
-    """The FMI function an operation of a batch calls, for messages."""
+def fmi_name(op: tuple, info=None) -> str:
+    """The FMI function an operation of a batch calls, for messages: of FMI 2.0 or 3.0, co-simulation or
+    Model Exchange, as `info` (the instance's ModelInfo) says; FMI 2.0 co-simulation without it."""
+    fmi3 = info is not None and info.fmi_version == "3.0"
+    me = info is not None and info.interface == "me"
+    p = "fmi3" if fmi3 else "fmi2"
     kind = op[0]
-    if kind in ("set", "get", "step"):
-        return {"set": "fmi2SetReal", "get": "fmi2GetReal", "step": "fmi2DoStep"}[kind]
+    if kind == "step":
+        if me:  # the master's integrator calls the FMU many times in a step: name the integration
+            return f"the integration step ({p}{'GetContinuousStateDerivatives' if fmi3 else 'GetDerivatives'}, ...)"
+        return f"{p}DoStep"
+    if kind in ("set", "get"):
+        return f"{p}{kind.capitalize()}{'Float64' if fmi3 else 'Real'}"
+    if kind == "instantiate" or (kind == "call" and op[1] == "instantiate"):
+        return "fmi3InstantiateModelExchange" if fmi3 and me else (FMI3_NAMES if fmi3 else FMI_NAMES)["instantiate"]
+    names = FMI3_NAMES if fmi3 else FMI_NAMES
     if kind == "call":
         name, args = op[1], op[2]
         if name in ("set_value", "get_values"):
+            verb = "Set" if name == "set_value" else "Get"
+            if fmi3:
+                return f"fmi3{verb}{_fmi3_type(name, args, info)}"
             type_ = args[0].type if name == "set_value" else args[0]
-            type_ = "Integer" if type_ == "Enumeration" else type_
-            return f"fmi2{'Set' if name == 'set_value' else 'Get'}{type_}"
-        return FMI_NAMES.get(name, name)
-    return FMI_NAMES.get(kind, kind)
+            return f"fmi2{verb}{'Integer' if type_ == 'Enumeration' else type_}"
+        return names.get(name, name)
+    return names.get(kind, kind)
+
+
+def _fmi3_type(name: str, args: tuple, info) -> str:
+    """The FMI 3.0 type of the variable a set_value or get_values call names (its getter's type)."""
+    from .fmi3 import _GETTERS
+
+    if name == "set_value":
+        return _GETTERS.get(args[0].fmi_type, args[0].fmi_type)
+    by_vr = {v.vr: v for v in info.variables.values() if v.type == args[0]}
+    v = by_vr.get(args[1][0]) if args[1] else None
+    return _GETTERS.get(v.fmi_type, v.fmi_type) if v is not None else {"Real": "Float64", "Integer": "Int32"}.get(
+        args[0], args[0])
 
 
 def read_frame(fd: int, timeout: float | None = None) -> tuple[int, bytes] | None:

@@ -5,7 +5,9 @@
  * output), 5 frozen (Boolean parameter: no steps), 6 label (String parameter), 7 end_at (Float64
  * parameter: a step reaching it ends the simulation, < 0 never), 8 time (independent), 9 handled
  * (Int32 output: the events handled in event mode), 10 rogue (Boolean parameter: return early at an
- * event even when the master did not allow it).
+ * event even when the master did not allow it), 11 crash_at (Float64 parameter, s) and 12 crash_in
+ * (Int32 parameter: 1 fmi3DoStep, 2 fmi3GetFloat64, 3 fmi3GetInt32): the call in which it crashes
+ * (SIGSEGV) once its time reaches crash_at, for the isolation tests.
  *
  * Instantiated with eventModeUsed and earlyReturnAllowed (stairs3_events.xml declares hasEventMode),
  * it returns early at each event inside a step with eventHandlingNeeded, and the staircase steps up
@@ -15,6 +17,7 @@
  * stubs that return fmi3Error: fmpy binds every fmi3 function when it loads a library.
  */
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,9 +27,9 @@ typedef enum { fmi3OK, fmi3Warning, fmi3Discard, fmi3Error, fmi3Fatal } fmi3Stat
 typedef void (*fmi3LogMessageCallback)(fmi3InstanceEnvironment, fmi3Status, fmi3String, fmi3String);
 
 typedef struct {
-    double x, y, T, end_at, time;
+    double x, y, T, end_at, time, crash_at;
     float step;
-    int events, frozen, terminated, event_mode, early_allowed, pending, handled, rogue;
+    int events, frozen, terminated, event_mode, early_allowed, pending, handled, rogue, crash_in;
     char label[64];
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
@@ -48,7 +51,7 @@ EXPORT fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String toke
     S *s = calloc(1, sizeof(S));
     if (!s) return NULL;
     s->T = 0.13; s->step = 1.0f; s->end_at = -1; s->env = env; s->log = log;
-    s->event_mode = eventMode; s->early_allowed = earlyReturn;
+    s->event_mode = eventMode; s->early_allowed = earlyReturn; s->crash_at = -1;
     return s;
 }
 EXPORT void fmi3FreeInstance(fmi3Instance c) { free(c); }
@@ -60,15 +63,17 @@ EXPORT fmi3Status fmi3ExitInitializationMode(fmi3Instance c) { return fmi3OK; }
 EXPORT fmi3Status fmi3Terminate(fmi3Instance c) { return fmi3OK; }
 EXPORT fmi3Status fmi3Reset(fmi3Instance c) {
     S *s = c; s->x = s->y = 0; s->events = 0; s->terminated = 0; s->T = 0.13; s->step = 1.0f; s->end_at = -1;
-    s->pending = s->handled = s->rogue = 0;
+    s->pending = s->handled = s->rogue = s->crash_in = 0; s->crash_at = -1;
     return fmi3OK;
 }
 
 static double *real(S *s, fmi3ValueReference vr) {
     switch (vr) { case 0: return &s->x; case 1: return &s->y; case 2: return &s->T; case 7: return &s->end_at;
-                  case 8: return &s->time; default: return NULL; }
+                  case 8: return &s->time; case 11: return &s->crash_at; default: return NULL; }
 }
+static void crash(S *s, int in) { if (s->crash_in == in && s->crash_at >= 0 && s->time >= s->crash_at - 1e-12) raise(SIGSEGV); }
 EXPORT fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Float64 v[], size_t nv) {
+    crash(c, 2);
     for (size_t i = 0; i < n; i++) { double *p = real(c, vr[i]); if (!p) return bad(c, "bad Float64 reference"); v[i] = *p; }
     return fmi3OK;
 }
@@ -89,14 +94,16 @@ EXPORT fmi3Status fmi3SetFloat32(fmi3Instance c, const fmi3ValueReference vr[], 
     return fmi3OK;
 }
 EXPORT fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Int32 v[], size_t nv) {
+    crash(c, 3);
     for (size_t i = 0; i < n; i++) {
-        if (vr[i] != 4 && vr[i] != 9) return bad(c, "bad Int32 reference");
-        v[i] = vr[i] == 4 ? ((S *)c)->events : ((S *)c)->handled;
+        if (vr[i] != 4 && vr[i] != 9 && vr[i] != 12) return bad(c, "bad Int32 reference");
+        v[i] = vr[i] == 4 ? ((S *)c)->events : vr[i] == 9 ? ((S *)c)->handled : ((S *)c)->crash_in;
     }
     return fmi3OK;
 }
 EXPORT fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Int32 v[], size_t nv) {
-    return n ? bad(c, "no settable Int32") : fmi3OK;
+    for (size_t i = 0; i < n; i++) { if (vr[i] != 12) return bad(c, "not a settable Int32"); ((S *)c)->crash_in = v[i]; }
+    return fmi3OK;
 }
 EXPORT fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Boolean v[], size_t nv) {
     for (size_t i = 0; i < n; i++) {
@@ -131,6 +138,8 @@ EXPORT fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3B
     *eventNeeded = fmi3False; *early = fmi3False; *terminate = fmi3False;
     s->time = t;
     if (s->pending) return bad(s, "fmi3DoStep with an event not handled");
+    s->time = t;
+    crash(s, 1);
     while (s->time < t_end) {
         double next = (s->events + 1) * s->T, tn = t_end;
         if (!s->frozen && next < tn + 1e-9 * h) tn = next < tn ? next : tn;  /* an event within rounding of the end */

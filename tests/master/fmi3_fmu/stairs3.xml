@@ -21,6 +21,9 @@
       description="events handled in event mode"/>
     <Boolean name="rogue" valueReference="10" causality="parameter" variability="fixed" start="false"
       description="return early at an event even when not allowed"/>
+    <Float64 name="crash_at" valueReference="11" causality="parameter" variability="fixed" start="-1" unit="s"/>
+    <Int32 name="crash_in" valueReference="12" causality="parameter" variability="fixed" start="0"
+      description="1 fmi3DoStep, 2 fmi3GetFloat64, 3 fmi3GetInt32: where it crashes at crash_at"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="0"/>
