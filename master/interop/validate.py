@@ -26,16 +26,18 @@ def project_problems(path: Path) -> list[str]:
         if element is not None and element.needsExecutionTool:
             out.append(f"{kind} needsExecutionTool=\"true\": PyFMI and other importers refuse the FMU")
     defined = {u.name for u in md.unitDefinitions}
-    for v in info.variables.values():
+    # the model description's variables: an FMI 3.0 array once (the master's variables are its elements)
+    variables = {(v.name[:v.name.index("[")] if v.element else v.name): v for v in info.variables.values()}
+    for name, v in variables.items():
         if v.type != "Real":
             continue
         if not v.unit:
-            out.append(f"variable '{v.name}': Real without a unit")
+            out.append(f"variable '{name}': Real without a unit")
         elif v.unit not in defined:
-            out.append(f"variable '{v.name}': unit '{v.unit}' has no UnitDefinitions entry")
-    outputs = [v.name for v in info.variables.values() if v.causality == "output"]
+            out.append(f"variable '{name}': unit '{v.unit}' has no UnitDefinitions entry")
     init = {u.variable.name for u in md.initialUnknowns}
-    missing = [n for n in outputs if n not in init and info.variables[n].initial in (None, "calculated", "approx")]
+    missing = [n for n, v in variables.items()
+               if v.causality == "output" and n not in init and v.initial in (None, "calculated", "approx")]
     if missing:
         out.append(f"ModelStructure/InitialUnknowns lacks the output(s) {', '.join(missing)}")
     for v in info.variables.values():

@@ -242,3 +242,17 @@ crash_in = {crash_in}
     assert json.loads((out / "run.json").read_text())["status"] == "failed"
     rows = np.genfromtxt(out / "timeseries.csv", delimiter=",", names=True)
     assert rows["time"][-1] == pytest.approx(at)  # the rows before the crash
+
+
+def test_isolation_names_the_calls_of_each_fmi_version_and_interface(fmi3_fmus, me_fmus, fmi3_stairs):
+    from flapcosim.cosim.slaves.isolation_wire import fmi_name
+
+    cs3, me3, me2 = read_model(fmi3_stairs), read_model(fmi3_fmus["ball3"]), read_model(me_fmus["ball"])
+    assert [fmi_name(op, cs3) for op in [("instantiate",), ("step", 0.0, 0.1), ("set", 0, b""),
+                                         ("call", "get_state", ()), ("call", "get_values", ("Integer", [4]))]] == [
+        "fmi3InstantiateCoSimulation", "fmi3DoStep", "fmi3SetFloat64", "fmi3GetFMUState", "fmi3GetInt32"]
+    assert fmi_name(("call", "set_value", (cs3.variables["step"], 1.0)), cs3) == "fmi3SetFloat32"
+    assert fmi_name(("instantiate",), me3) == "fmi3InstantiateModelExchange"
+    assert fmi_name(("step", 0.0, 0.1), me3) == "the integration step (fmi3GetContinuousStateDerivatives, ...)"
+    assert fmi_name(("step", 0.0, 0.1), me2) == "the integration step (fmi2GetDerivatives, ...)"
+    assert fmi_name(("step", 0.0, 0.1)) == "fmi2DoStep" and fmi_name(("get", 0)) == "fmi2GetReal"

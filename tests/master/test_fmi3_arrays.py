@@ -73,6 +73,8 @@ def test_arrays_are_one_variable_per_element(fmi3_fmus):
     assert m.variables["n"].structural == "k, x0, x, der(x), u, y, m"
     p = flapcosim("info", fmi3_fmus["decay3"])
     assert p.returncode == 0 and "arrays (one variable per element, row-major): k[3], x0[3]" in p.stdout, p.stderr
+    p = flapcosim("validate", fmi3_fmus["decay3"])  # fmpy's FMI 3.0 checks and the project's, per array
+    assert p.returncode == 0 and "ok (fmpy validate_fmu and flapcosim checks)" in p.stdout, p.stdout + p.stderr
 
 
 @pytest.mark.parametrize("isolated", [False, True])

@@ -8,6 +8,7 @@
   <UnitDefinitions>
     <Unit name="s"><BaseUnit s="1"/></Unit>
     <Unit name="1/s"><BaseUnit s="-1"/></Unit>
+    <Unit name="1"/>
   </UnitDefinitions>
   <ModelVariables>
     <Float64 name="time" valueReference="0" causality="independent" variability="continuous" unit="s"/>
@@ -15,22 +16,22 @@
     <Float64 name="k" valueReference="2" causality="parameter" variability="fixed" start="1 2 3" unit="1/s">
       <Dimension valueReference="1"/>
     </Float64>
-    <Float64 name="x0" valueReference="3" causality="parameter" variability="fixed" start="1 1 1">
+    <Float64 name="x0" unit="1" valueReference="3" causality="parameter" variability="fixed" start="1 1 1">
       <Dimension valueReference="1"/>
     </Float64>
-    <Float64 name="x" valueReference="4" causality="output" variability="continuous" initial="calculated">
+    <Float64 name="x" unit="1" valueReference="4" causality="output" variability="continuous" initial="calculated">
       <Dimension valueReference="1"/>
     </Float64>
-    <Float64 name="der(x)" valueReference="5" causality="local" variability="continuous" initial="calculated" derivative="4">
+    <Float64 name="der(x)" unit="1/s" valueReference="5" causality="local" variability="continuous" initial="calculated" derivative="4">
       <Dimension valueReference="1"/>
     </Float64>
-    <Float64 name="u" valueReference="6" causality="input" variability="continuous" start="0 0 0">
+    <Float64 name="u" unit="1" valueReference="6" causality="input" variability="continuous" start="0 0 0">
       <Dimension valueReference="1"/>
     </Float64>
-    <Float64 name="y" valueReference="7" causality="output" variability="continuous" initial="calculated" description="x + u">
+    <Float64 name="y" unit="1" valueReference="7" causality="output" variability="continuous" initial="calculated" description="x + u">
       <Dimension valueReference="1"/>
     </Float64>
-    <Float64 name="m" valueReference="8" causality="output" variability="continuous" initial="calculated" description="m[i,j] = i x[j]">
+    <Float64 name="m" unit="1" valueReference="8" causality="output" variability="continuous" initial="calculated" description="m[i,j] = i x[j]">
       <Dimension start="2"/>
       <Dimension valueReference="1"/>
     </Float64>
