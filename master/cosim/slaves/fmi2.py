@@ -134,7 +134,7 @@ def read_model(path: Path, interface: str | None = None) -> ModelInfo:
         for d in v.dimensions:
             if getattr(d, "variable", None) is not None and v.name not in sized.setdefault(d.variable.name, []):
                 sized[d.variable.name].append(v.name)
-    sizing = {name: ", ".join(arrays) for name, arrays in sized.items()}
+    sizing = {name: ", ".join(names) for name, names in sized.items()}
     for v in md.modelVariables:
         unit = v.unit if v.unit else (v.declaredType.unit if v.declaredType is not None else None)
         type_ = v.type
@@ -157,7 +157,8 @@ def read_model(path: Path, interface: str | None = None) -> ModelInfo:
             shape = tuple(int(n) for n in v.shape)
             arrays[v.name] = shape
             for k, name in enumerate(element_names(v.name, shape)):
-                variables[name] = var(name, _ELEMENT_KEYS + len(variables), _element_start(v.start, k, shape),
+                start = v.start if v.type == "String" else _element_start(v.start, k, shape)
+                variables[name] = var(name, _ELEMENT_KEYS + len(variables), start,
                                       (v.valueReference, k, math.prod(shape)))
         else:
             variables[v.name] = var(v.name, v.valueReference, v.start)
@@ -202,7 +203,8 @@ def element_names(name: str, shape: tuple[int, ...]) -> list[str]:
 
 
 def _element_start(start, k: int, shape: tuple[int, ...]):
-    """The start value of element k of an array whose start attribute lists its values (or one for all)."""
+    """The start value of element k of a numeric or Boolean array whose start attribute lists its values
+    (or one for all)."""
     if start is None:
         return None
     values = start.split() if isinstance(start, str) else list(start) if isinstance(start, (list, tuple)) else [start]
