@@ -91,6 +91,9 @@ class Euler:
         pass
 
 
+_ptr = ctypes.c_void_p
+
+
 class Cvode:
     """CVODE (BDF, Newton with a dense linear solver), tolerances relative_tolerance and, per state,
     relative_tolerance x its nominal value; root finding on the event indicators.  `advance` returns at
@@ -107,6 +110,7 @@ class Cvode:
             SUNContext_Create, SUNContext_PushErrHandler, SUNDenseMatrix, SUNErrHandlerFn, SUNLinSol_Dense,
         )
         from fmpy.sundials.libraries import sundials_cvode
+        from fmpy.sundials.nvector_serial import _N_VectorContent_Serial
 
         self.m = model
         self._CVode = sundials_cvode.CVode
@@ -122,7 +126,8 @@ class Cvode:
             fn.argtypes, fn.restype = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_long)], ctypes.c_int
             self._get_long[name] = fn
         self._NORMAL, self._ROOT_RETURN = CV_NORMAL, CV_ROOT_RETURN
-        self._root_info, self._reinit_fn, self._NV_DATA_S = CVodeGetRootInfo, CVodeReInit, NV_DATA_S
+        self._root_info, self._reinit_fn = CVodeGetRootInfo, CVodeReInit
+        self._data_offset = _N_VectorContent_Serial.data.offset
         self.rtol = relative_tolerance
         self.nx = max(model.nx, 1)  # CVODE needs a state: a model without one gets a dummy x' = 0
         self.error = None
@@ -143,8 +148,14 @@ class Cvode:
             np.abs(self.np_atol, out=self.np_atol)
         self.np_atol *= relative_tolerance
         self.mem = CVodeCreate(CV_BDF, self.ctx)
-        self._f = CVRhsFn(self._rhs)  # kept: CVODE holds the pointers
-        self._g = CVRootFn(self._roots)
+        # the callbacks take their N_Vectors and gout as plain addresses (fmpy's prototypes, cast): the
+        # data pointer is then two reads of memory, where fmpy's NV_DATA_S costs two ctypes casts a call
+        self._cb_f = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p,
+                                      ctypes.c_void_p)(self._rhs)
+        self._cb_g = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p,
+                                      ctypes.c_void_p)(self._roots)
+        self._f = ctypes.cast(self._cb_f, CVRhsFn)  # kept, with the callbacks: CVODE holds the pointers
+        self._g = ctypes.cast(self._cb_g, CVRootFn)
         self._eh = SUNErrHandlerFn(self._on_error)
         self._check(CVodeInit(self.mem, self._f, t0, self.x), "CVodeInit")
         self._check(CVodeSVtolerances(self.mem, relative_tolerance, self.abstol), "CVodeSVtolerances")
@@ -168,15 +179,19 @@ class Cvode:
     def _on_error(self, line, func, file, msg, err_code, err_user_data, ctx):
         self.error = (msg or b"").decode(errors="replace").strip()
 
+    def _data(self, v: int) -> int:
+        """The data pointer of a serial N_Vector at address v: v->content->data (content: its first field)."""
+        return _ptr.from_address(_ptr.from_address(v).value + self._data_offset).value
+
     def _rhs(self, t, y, ydot, user_data):
         m = self.m
         try:
             m.set_time(t)
             if m.nx:
-                m.set_x(ctypes.cast(self._NV_DATA_S(y), ctypes.c_void_p).value, m.nx)
-                m.get_dx(ctypes.cast(self._NV_DATA_S(ydot), ctypes.c_void_p).value, m.nx)
+                m.set_x(self._data(y), m.nx)
+                m.get_dx(self._data(ydot), m.nx)
             else:
-                self._NV_DATA_S(ydot)[0] = 0.0
+                ctypes.c_double.from_address(self._data(ydot)).value = 0.0
         except Exception as e:  # an FMU call failed: CVODE stops with an unrecoverable RHS failure
             self.error = str(e)
             return -1
@@ -187,8 +202,8 @@ class Cvode:
         try:
             m.set_time(t)
             if m.nx:
-                m.set_x(ctypes.cast(self._NV_DATA_S(y), ctypes.c_void_p).value, m.nx)
-            m.get_z(ctypes.cast(gout, ctypes.c_void_p).value, m.nz)
+                m.set_x(self._data(y), m.nx)
+            m.get_z(gout, m.nz)
         except Exception as e:
             self.error = str(e)
             return -1
