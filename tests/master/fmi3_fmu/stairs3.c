@@ -3,12 +3,21 @@
  * variable of each of the FMI 3.0 types the master reads.  Value references: 0 x (Float64 output),
  * 1 y (Float64 output), 2 T (Float64 parameter), 3 step (Float32 parameter), 4 events (Int32
  * output), 5 frozen (Boolean parameter: no steps), 6 label (String parameter), 7 end_at (Float64
- * parameter: a step reaching it ends the simulation, < 0 never), 8 time (independent).
+ * parameter: a step reaching it ends the simulation, < 0 never), 8 time (independent), 9 handled
+ * (Int32 output: the events handled in event mode), 10 rogue (Boolean parameter: return early at an
+ * event even when the master did not allow it), 11 crash_at (Float64 parameter, s) and 12 crash_in
+ * (Int32 parameter: 1 fmi3DoStep, 2 fmi3GetFloat64, 3 fmi3GetInt32): the call in which it crashes
+ * (SIGSEGV) once its time reaches crash_at, for the isolation tests.
+ *
+ * Instantiated with eventModeUsed and earlyReturnAllowed (stairs3_events.xml declares hasEventMode),
+ * it returns early at each event inside a step with eventHandlingNeeded, and the staircase steps up
+ * in fmi3UpdateDiscreteStates; otherwise it handles its events inside fmi3DoStep.
  *
  * The functions the master does not call (Model Exchange, clocks, other integer types...) are
  * stubs that return fmi3Error: fmpy binds every fmi3 function when it loads a library.
  */
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -18,9 +27,9 @@ typedef enum { fmi3OK, fmi3Warning, fmi3Discard, fmi3Error, fmi3Fatal } fmi3Stat
 typedef void (*fmi3LogMessageCallback)(fmi3InstanceEnvironment, fmi3Status, fmi3String, fmi3String);
 
 typedef struct {
-    double x, y, T, end_at, time;
+    double x, y, T, end_at, time, crash_at;
     float step;
-    int events, frozen, terminated;
+    int events, frozen, terminated, event_mode, early_allowed, pending, handled, rogue, crash_in;
     char label[64];
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
@@ -42,6 +51,7 @@ EXPORT fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String toke
     S *s = calloc(1, sizeof(S));
     if (!s) return NULL;
     s->T = 0.13; s->step = 1.0f; s->end_at = -1; s->env = env; s->log = log;
+    s->event_mode = eventMode; s->early_allowed = earlyReturn; s->crash_at = -1;
     return s;
 }
 EXPORT void fmi3FreeInstance(fmi3Instance c) { free(c); }
@@ -53,14 +63,17 @@ EXPORT fmi3Status fmi3ExitInitializationMode(fmi3Instance c) { return fmi3OK; }
 EXPORT fmi3Status fmi3Terminate(fmi3Instance c) { return fmi3OK; }
 EXPORT fmi3Status fmi3Reset(fmi3Instance c) {
     S *s = c; s->x = s->y = 0; s->events = 0; s->terminated = 0; s->T = 0.13; s->step = 1.0f; s->end_at = -1;
+    s->pending = s->handled = s->rogue = s->crash_in = 0; s->crash_at = -1;
     return fmi3OK;
 }
 
 static double *real(S *s, fmi3ValueReference vr) {
     switch (vr) { case 0: return &s->x; case 1: return &s->y; case 2: return &s->T; case 7: return &s->end_at;
-                  case 8: return &s->time; default: return NULL; }
+                  case 8: return &s->time; case 11: return &s->crash_at; default: return NULL; }
 }
+static void crash(S *s, int in) { if (s->crash_in == in && s->crash_at >= 0 && s->time >= s->crash_at - 1e-12) raise(SIGSEGV); }
 EXPORT fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Float64 v[], size_t nv) {
+    crash(c, 2);
     for (size_t i = 0; i < n; i++) { double *p = real(c, vr[i]); if (!p) return bad(c, "bad Float64 reference"); v[i] = *p; }
     return fmi3OK;
 }
@@ -81,18 +94,29 @@ EXPORT fmi3Status fmi3SetFloat32(fmi3Instance c, const fmi3ValueReference vr[], 
     return fmi3OK;
 }
 EXPORT fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Int32 v[], size_t nv) {
-    for (size_t i = 0; i < n; i++) { if (vr[i] != 4) return bad(c, "bad Int32 reference"); v[i] = ((S *)c)->events; }
+    crash(c, 3);
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != 4 && vr[i] != 9 && vr[i] != 12) return bad(c, "bad Int32 reference");
+        v[i] = vr[i] == 4 ? ((S *)c)->events : vr[i] == 9 ? ((S *)c)->handled : ((S *)c)->crash_in;
+    }
     return fmi3OK;
 }
 EXPORT fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Int32 v[], size_t nv) {
-    return n ? bad(c, "no settable Int32") : fmi3OK;
+    for (size_t i = 0; i < n; i++) { if (vr[i] != 12) return bad(c, "not a settable Int32"); ((S *)c)->crash_in = v[i]; }
+    return fmi3OK;
 }
 EXPORT fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Boolean v[], size_t nv) {
-    for (size_t i = 0; i < n; i++) { if (vr[i] != 5) return bad(c, "bad Boolean reference"); v[i] = ((S *)c)->frozen; }
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != 5 && vr[i] != 10) return bad(c, "bad Boolean reference");
+        v[i] = vr[i] == 5 ? ((S *)c)->frozen : ((S *)c)->rogue;
+    }
     return fmi3OK;
 }
 EXPORT fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Boolean v[], size_t nv) {
-    for (size_t i = 0; i < n; i++) { if (vr[i] != 5) return bad(c, "bad Boolean reference"); ((S *)c)->frozen = v[i]; }
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != 5 && vr[i] != 10) return bad(c, "bad Boolean reference");
+        if (vr[i] == 5) ((S *)c)->frozen = v[i]; else ((S *)c)->rogue = v[i];
+    }
     return fmi3OK;
 }
 EXPORT fmi3Status fmi3GetString(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3String v[], size_t nv) {
@@ -113,12 +137,25 @@ EXPORT fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3B
     double t_end = t + h;
     *eventNeeded = fmi3False; *early = fmi3False; *terminate = fmi3False;
     s->time = t;
+    if (s->pending) return bad(s, "fmi3DoStep with an event not handled");
+    s->time = t;
+    crash(s, 1);
     while (s->time < t_end) {
         double next = (s->events + 1) * s->T, tn = t_end;
         if (!s->frozen && next < tn + 1e-9 * h) tn = next < tn ? next : tn;  /* an event within rounding of the end */
         s->x += (tn - s->time) * s->y;
         s->time = tn;
-        if (!s->frozen && tn >= next - 1e-9 * h) { s->events++; s->y = s->events * (double)s->step; }
+        if (!s->frozen && tn >= next - 1e-9 * h) {
+            int inside = tn < t_end - 1e-9 * h;
+            if (s->event_mode) {  /* the master's event mode steps the staircase (fmi3UpdateDiscreteStates) */
+                s->pending = 1; *eventNeeded = fmi3True;
+                if (inside && s->early_allowed) { *early = fmi3True; *last = tn; return fmi3OK; }
+                if (inside) return bad(s, "an event inside the step, and no early return allowed");
+                break;
+            }
+            s->events++; s->y = s->events * (double)s->step;
+            if (inside && s->rogue) { *early = fmi3True; *last = tn; return fmi3OK; }  /* against the standard */
+        }
         if (tn >= t_end) break;
     }
     s->time = t_end;
@@ -148,7 +185,15 @@ EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte b[], si
 /* not this FMU's: fmi3Error */
 EXPORT int fmi3InstantiateModelExchange(void) { return fmi3Error; }
 EXPORT int fmi3InstantiateScheduledExecution(void) { return fmi3Error; }
-EXPORT int fmi3EnterEventMode(void) { return fmi3Error; }
+EXPORT fmi3Status fmi3EnterEventMode(fmi3Instance c) { return ((S *)c)->event_mode ? fmi3OK : bad(c, "no event mode"); }
+EXPORT fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *needed, fmi3Boolean *terminate,
+        fmi3Boolean *nominals, fmi3Boolean *values, fmi3Boolean *nextDefined, fmi3Float64 *next) {
+    S *s = c;
+    *needed = *terminate = *nominals = *nextDefined = fmi3False; *next = 0; *values = s->pending;
+    if (s->pending) { s->pending = 0; s->events++; s->handled++; s->y = s->events * (double)s->step; }
+    return fmi3OK;
+}
+EXPORT fmi3Status fmi3EnterStepMode(fmi3Instance c) { return ((S *)c)->pending ? bad(c, "an event not handled") : fmi3OK; }
 EXPORT int fmi3GetInt8(void) { return fmi3Error; }
 EXPORT int fmi3GetUInt8(void) { return fmi3Error; }
 EXPORT int fmi3GetInt16(void) { return fmi3Error; }
@@ -182,7 +227,6 @@ EXPORT int fmi3SetIntervalFraction(void) { return fmi3Error; }
 EXPORT int fmi3SetShiftDecimal(void) { return fmi3Error; }
 EXPORT int fmi3SetShiftFraction(void) { return fmi3Error; }
 EXPORT int fmi3EvaluateDiscreteStates(void) { return fmi3Error; }
-EXPORT int fmi3UpdateDiscreteStates(void) { return fmi3Error; }
 EXPORT int fmi3EnterContinuousTimeMode(void) { return fmi3Error; }
 EXPORT int fmi3CompletedIntegratorStep(void) { return fmi3Error; }
 EXPORT int fmi3SetTime(void) { return fmi3Error; }
@@ -193,6 +237,5 @@ EXPORT int fmi3GetContinuousStates(void) { return fmi3Error; }
 EXPORT int fmi3GetNominalsOfContinuousStates(void) { return fmi3Error; }
 EXPORT int fmi3GetNumberOfEventIndicators(void) { return fmi3Error; }
 EXPORT int fmi3GetNumberOfContinuousStates(void) { return fmi3Error; }
-EXPORT int fmi3EnterStepMode(void) { return fmi3Error; }
 EXPORT int fmi3GetOutputDerivatives(void) { return fmi3Error; }
 EXPORT int fmi3ActivateModelPartition(void) { return fmi3Error; }
