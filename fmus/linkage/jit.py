@@ -14,7 +14,22 @@ except ImportError:
     AOT = None
 
 if AOT is None:
+    import importlib.util
+    import os
+
     from numba import njit
+
+    if importlib.util.find_spec(f"{__package__}.numba_cache") is None:
+        # the source tree (an FMU's __init__ installs its numba_cache, fmubuild): numba checks a cached
+        # kernel against its own module's file only, and kept the old code of a callee in another module
+        # after an edit of that one.  The package's kernels are cached under a hash of all its sources
+        try:
+            from flapcosim.fmutools.fmu_numba_cache import install
+        except ImportError:  # the package without flapcosim: numba's own cache
+            pass
+        else:
+            _here = os.path.dirname(os.path.realpath(__file__))
+            install(__package__, _here, os.path.join(_here, "__pycache__"))
 else:
     def njit(*args, **kwargs):
         if len(args) == 1 and callable(args[0]) and not kwargs:

@@ -24,8 +24,10 @@ def _cache_root() -> str:
     return os.path.join(base, "numba")
 
 
-def install(package: str, package_dir: str) -> None:
-    """Cache the numba functions defined in the modules of `package_dir` outside that folder."""
+def install(package: str, package_dir: str, root: str | None = None) -> None:
+    """Cache the numba functions defined in the modules of `package_dir` in <root>/<package>-<hash of
+    all its sources>/ (root: <cache>/numba by default): an edit of any module of the package, not only
+    of the function's own, gives a new folder (numba would keep a changed callee inlined)."""
     try:
         from numba.core import caching
         from numba.core.caching import _CacheLocator, _SourceFileBackedLocatorMixin
@@ -40,7 +42,7 @@ def install(package: str, package_dir: str) -> None:
         if name.endswith(".py"):
             with open(os.path.join(package_dir, name), "rb") as f:
                 digest.update(name.encode() + b"\0" + f.read())
-    cache_path = os.path.join(_cache_root(), f"{package}-{digest.hexdigest()[:16]}")
+    cache_path = os.path.join(root or _cache_root(), f"{package}-{digest.hexdigest()[:16]}")
 
     class PackageCacheLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
         def __init__(self, py_func, py_file):
