@@ -29,7 +29,8 @@ def add_arguments(p) -> None:
                    help="override the life file (mission.X, limits.X) or the scenarios (INSTANCE.VARIABLE)")
     p.add_argument("--workers", type=int, metavar="N",
                    help="local worker processes for the runs of one update (default: the number of cores)")
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="(not supported by life yet)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run the runs of each update on this Dask cluster (the profiles travel with them)")
     p.add_argument("--resume", action="store_true", help="continue from the last update written in DIR")
     p.add_argument("--quiet", action="store_true", help="no progress, no summary line")
 
@@ -133,8 +134,9 @@ class MissionRun:
         for p in self.mission.phases:
             run_dir = self.out / "runs" / f"u{k:04d}" / p.name
             run_dir.mkdir(parents=True, exist_ok=True)
-            jobs.append(_job(f"{self.mission.id}/u{k:04d}/{p.name}", p.scenario, self.model.phase_data(p, ins, run_dir),
-                             run_dir))
+            job = _job(f"{self.mission.id}/u{k:04d}/{p.name}", p.scenario, self.model.phase_data(p), run_dir)
+            job["input_files"], job["output_files"] = self.model.profile_files(ins)
+            jobs.append(job)
             ideal = self.out / "runs" / "ideal" / p.name
             if str(ideal) not in ideal_done and not _done(ideal):
                 jobs.append(_job(f"{self.mission.id}/ideal/{p.name}", p.scenario, self.model.ideal_data(p), ideal))
@@ -182,18 +184,17 @@ def _run(a) -> int:
     from ..cosim import interrupt
     from ..cosim.overrides import parse_set
     from ..cosim.progress import Progress
-    from ..sweeps.points import run_point
-    from ..sweeps.pool import JobFailed, run_jobs
     from .figures import write_figures
     from .lifefile import load_life
     from .multiscale import advance_all
     from .report import write_report
 
-    if a.scheduler:
-        raise InputError("life --scheduler: not supported yet (the worn profiles travel as files); use --workers")
     if a.workers is not None and a.workers < 1:
         raise InputError(f"--workers: expected a positive number, got {a.workers}")
+    if a.workers is not None and a.scheduler:
+        raise InputError("--workers applies to local runs; with --scheduler the Dask cluster's workers run them")
     missions = load_life(a.file, parse_set(a.set))
+    results_of = _dask_runner(a.scheduler, missions) if a.scheduler else _local_runner(a.workers)
     out = Path(a.out) if a.out else Path("results") / missions[0].name
     try:
         runs = [MissionRun(m, out if len(missions) == 1 else out / m.id, a.resume) for m in missions]
@@ -208,10 +209,9 @@ def _run(a) -> int:
         t0 = time.perf_counter()
         mr = [by_loop[id(lp)] for lp in loops]
         jobs = [j for r in mr for j in r.jobs(ideal_done)]
-        for i, row in run_jobs(run_point, jobs, a.workers, in_process=False):
-            if isinstance(row, JobFailed) or row.get("status") != "ok":
-                msg = str(row) if isinstance(row, JobFailed) else row.get("message", "")
-                failed.append(f"{jobs[i]['id']}: {msg or row.get('status')}")
+        for i, row in results_of(jobs):
+            if row.get("status") != "ok":
+                failed.append(f"{jobs[i]['id']}: {row.get('message') or row.get('status')}")
             elif "/ideal/" in jobs[i]["id"]:
                 ideal_done.add(jobs[i]["out"])
         if interrupt.received() is not None or failed:
@@ -262,6 +262,36 @@ def _run(a) -> int:
     for f in failed:
         print(f"flapcosim life: {f}")
     return 0 if status == "ok" else (130 if status == "interrupted" else 1)
+
+
+def _local_runner(workers: int | None):
+    """The runs of an update on the local pool: an iterator of (index, row) per list of jobs."""
+    from ..sweeps.points import make_row, run_point
+    from ..sweeps.pool import JobFailed, run_jobs
+
+    def results(jobs):
+        for i, row in run_jobs(run_point, jobs, workers, in_process=False):
+            yield i, make_row(jobs[i], {}, "failed", str(row), None) if isinstance(row, JobFailed) else row
+
+    return results
+
+
+def _dask_runner(address: str, missions):
+    """The runs of an update on the Dask cluster at `address` (sweeps.dask_cluster: each run a task, the
+    FMUs scattered to the workers, a run's files back with its row)."""
+    from ..cosim.scenario import check
+    from ..cosim.system import describe
+    from ..sweeps.dask_cluster import _reachable, run_dask
+
+    _reachable(address)
+    fmu_files: dict = {}
+    for m in missions[:1]:  # a [sweep] changes parameters, not FMUs
+        for p in m.phases:
+            for inst, info in describe(check(p.data, p.scenario)).models.items():
+                if fmu_files.setdefault(inst, (str(info.path), info.sha256))[1] != info.sha256:
+                    raise InputError(f"{m.file}: --scheduler: the phases use different FMUs under the instance "
+                                     f"'{inst}'; give them instances of their own")
+    return lambda jobs: run_dask(address, jobs, fmu_files)
 
 
 class _Stop(Exception):

@@ -2,7 +2,8 @@
 
 Each update simulates every phase on the current profiles (the Linkage FMU starts from them,
 `jointN.wear.profile_file`, counts wear over the run's last cycles, `wear.start_time`, and writes
-the profiles it ends with, `jointN.wear.profile_output`).  The rate per mission cycle of each
+the profiles it ends with, `jointN.wear.profile_output`).  The profiles travel with the run's job
+as text, and come back in its folder, so that a Dask worker needs no shared filesystem.  The rate per mission cycle of each
 profile is the share-weighted sum over the phases of (end - start) / counted cycles.  The
 extrapolation lets no joint's clearance grow by more than max_increment of itself: the clearance
 of a joint is c0 + max w_b + max w_j (the deepest points of bearing and journal aligned), and its
@@ -68,17 +69,23 @@ class WearModel:
         return states
 
     # --- the runs of one update ---------------------------------------------------------------
-    def phase_data(self, phase: Phase, profiles_in: dict[int, Path], run_dir: Path) -> dict:
-        """The phase's scenario on the given profiles, counting wear over its last cycles."""
+    def phase_data(self, phase: Phase) -> dict:
+        """The phase's scenario counting wear over its last cycles (the profiles: `profile_files`)."""
         import copy
 
         data = copy.deepcopy(phase.data)
         pars = data["fmus"][self.mission.instance].setdefault("parameters", {})
         pars["wear.start_time"] = phase.stop - phase.cycles * phase.period
-        for j in self.joints:
-            pars[f"joint{j}.wear.profile_file"] = str(profiles_in[j])
-            pars[f"joint{j}.wear.profile_output"] = str(run_dir / f"joint{j}.csv")
         return data
+
+    def profile_files(self, profiles_in: dict[int, Path]) -> tuple[dict, dict]:
+        """A run's input_files and output_files (sweeps.points.run_point): the profiles it starts from
+        travel as text with the job, those it ends with come back in its folder (jointN.csv)."""
+        inst = self.mission.instance
+        ins = {f"{inst}.joint{j}.wear.profile_file": {"name": f"joint{j}.csv", "text": profiles_in[j].read_text(),
+                                                       "source": str(profiles_in[j])} for j in self.joints}
+        outs = {f"{inst}.joint{j}.wear.profile_output": f"joint{j}.csv" for j in self.joints}
+        return ins, outs
 
     def ideal_data(self, phase: Phase) -> dict:
         import copy

@@ -28,12 +28,46 @@ def compute_metrics(metric_specs, columns: list[str], data) -> tuple[dict, str]:
 
 
 def run_point(job: dict) -> dict:
-    """Run one point into job["out"] and return its summary row."""
+    """Run one point into job["out"] and return its summary row.
+
+    A job may carry files: job["input_files"] = {KEY: {"name": N, "text": T, "source": S}} writes T into
+    a folder of its own for the run and gives the override KEY (INSTANCE.VARIABLE) its path;
+    job["output_files"] = {KEY: N} gives KEY the path job["out"]/N.  The files travel with the job,
+    so that it runs the same on a local worker and on a Dask worker of another machine."""
+    import tempfile
+
+    if not job.get("input_files"):
+        return _run_point(job, _with_files(job, None))
+    with tempfile.TemporaryDirectory(prefix="flapcosim-inputs-") as tmp:
+        return _run_point(job, _with_files(job, Path(tmp)))
+
+
+def _with_files(job: dict, folder: Path | None) -> dict:
+    import copy
+
+    from ..cosim.overrides import apply_override
+
+    ins, outs = job.get("input_files") or {}, job.get("output_files") or {}
+    if not ins and not outs:
+        return job["data"]
+    data = copy.deepcopy(job["data"])
+    for key, f in ins.items():
+        path = folder / f["name"]
+        path.write_text(f["text"])
+        apply_override(data, key, str(path))
+    if outs:
+        Path(job["out"]).mkdir(parents=True, exist_ok=True)
+    for key, name in outs.items():
+        apply_override(data, key, str(Path(job["out"]) / name))
+    return data
+
+
+def _run_point(job: dict, data: dict) -> dict:
     from ..cosim.results import RunResult, write
     from ..cosim.runner import run_scenario
     from ..cosim.scenario import check
 
-    sc = check(job["data"], Path(job["file"]))
+    sc = check(data, Path(job["file"]))
     t0 = time.perf_counter()
     try:
         res = run_scenario(sc)
@@ -46,6 +80,8 @@ def run_point(job: dict) -> dict:
     status = "interrupted" if res.status == "interrupted" else "ok" if res.ok and not message else "failed"
     res.info["sweep_point"] = {"id": job["id"], "parameters": job["params"], "hash": job["hash"],
                                "metrics": values}
+    if job.get("input_files"):  # the run's own copies are gone: where their texts came from
+        res.info["input_files"] = {k: f.get("source", f["name"]) for k, f in job["input_files"].items()}
     write(res, Path(job["out"]))
     return make_row(job, values, status, message, res.wall_time)
 
