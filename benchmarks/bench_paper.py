@@ -1,6 +1,7 @@
 """Speed of the paper's cases: wall time, real-time factor, where the time goes.
 
     python benchmarks/bench_paper.py [--cases a,b] [--stop-time T] [--repeat N] [--against REV]
+                                     [--set KEY=VALUE ...] [--new-set KEY=VALUE ...]
 
 Each case runs in a fresh process, as `flapcosim run` would.  Per case it prints the simulated
 time; the whole-process wall time and its start-up part (interpreter, imports, scenario and
@@ -15,6 +16,10 @@ and right-hand-side evaluations per simulated second.
 --against REV checks REV out into a temporary worktree with its own virtual environment and
 runs the same cases there, alternating old and new, best of --repeat; it prints the speed-up
 per case.  Every figure is of this machine only: the reference loop's time is printed first.
+
+--set applies scenario overrides (INSTANCE.VARIABLE=VALUE, as `flapcosim run --set`) to every case
+on both sides; --new-set to the new side only, and without --against the old side is then this
+checkout without them (the cost of a model option, e.g. wear, side by side).
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ COUNTERS = ("solver.steps", "solver.rejected", "solver.onsets", "solver.evaluati
 DEFAULT_CASES = "s54_ema_ideal,s54_ema_j1,s54_ema_j1234,table4_2hz,table5_1hz,s55_ema_j1_flexible"
 
 
-def child(case_file: str, stop_time: float | None) -> dict:
+def child(case_file: str, stop_time: float | None, sets: list[str]) -> dict:
     """Run one case in this process with timers around every FMU call; returns the figures."""
     t_import = time.perf_counter()
     try:  # the package's layout since issue 16; --against an older revision runs this in its flat one
@@ -83,7 +88,9 @@ def child(case_file: str, stop_time: float | None) -> dict:
     fmi.Slave.__init__ = timed(fmi.Slave.__init__, lambda s, name, *a: name, loading)
     fmi.Slave.terminate = read_counters(fmi.Slave.terminate)
 
-    sc = load(case_file, (), stop_time, None)
+    from flapcosim.cosim.overrides import parse_set
+
+    sc = load(case_file, parse_set(sets), stop_time, None)
     with tempfile.TemporaryDirectory() as out:
         t_run = time.perf_counter()
         r = run_scenario(sc, Path(out))
@@ -97,8 +104,9 @@ def child(case_file: str, stop_time: float | None) -> dict:
     }
 
 
-def run_child(python: str, script: Path, case_file: Path, stop_time: float | None, cwd: Path) -> dict:
-    cmd = [python, str(script), "--child", str(case_file)]
+def run_child(python: str, script: Path, case_file: Path, stop_time: float | None, cwd: Path,
+              sets: list[str] = ()) -> dict:
+    cmd = [python, str(script), "--child", str(case_file)] + [f"--set={s}" for s in sets]
     if stop_time is not None:
         cmd += ["--stop-time", repr(stop_time)]
     t0 = time.perf_counter()
@@ -157,10 +165,13 @@ def main():
     ap.add_argument("--repeat", type=int, default=1, help="runs per case (best is reported)")
     ap.add_argument("--against", metavar="REV", help="also run REV (a git revision) side by side")
     ap.add_argument("--json", metavar="FILE", help="write every figure to FILE")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override, both sides")
+    ap.add_argument("--new-set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override, the new side only (without --against: the old side is this checkout)")
     ap.add_argument("--child", metavar="CASE_FILE", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.child:
-        print(json.dumps(child(a.child, a.stop_time)))
+        print(json.dumps(child(a.child, a.stop_time, a.set)))
         return
 
     sys.path.insert(0, str(HERE))
@@ -170,29 +181,31 @@ def main():
     from flapcosim.paper.cases import case_path, list_cases
 
     names = list_cases() if a.cases == "all" else [c.strip() for c in a.cases.split(",") if c.strip()]
-    sides = [("new", sys.executable, ROOT)]
+    sides = [("new", sys.executable, ROOT, a.set + a.new_set)]
     with tempfile.TemporaryDirectory() as tmp:
         if a.against:
             print(f"setting up {a.against} in a temporary worktree and venv ...", flush=True)
             py, wt = setup_against(a.against, Path(tmp))
-            sides.insert(0, ("old", py, wt))
+            sides.insert(0, ("old", py, wt, a.set))
+        elif a.new_set:
+            sides.insert(0, ("old", sys.executable, ROOT, a.set))
         results: dict[str, dict] = {}
         try:
             for name in names:
                 best: dict[str, dict] = {}
                 for _ in range(max(1, a.repeat)):
-                    for side, py, root in sides:  # alternate old and new: both see the same machine
+                    for side, py, root, sets in sides:  # alternate old and new: both see the same machine
                         case_file = case_path(name, root / "scenarios" / "paper")
-                        d = run_child(py, HERE / "bench_paper.py", case_file, a.stop_time, root)
+                        d = run_child(py, HERE / "bench_paper.py", case_file, a.stop_time, root, sets)
                         if side not in best or d["run_wall"] < best[side]["run_wall"]:
                             best[side] = d
                 results[name] = best
-                for side, _, _ in sides:
+                for side, *_ in sides:
                     label = name if len(sides) == 1 else f"{name} [{side}]"
                     print(fmt_row(label, best[side]))
                     for line in fmt_counters(best[side]):
                         print(line)
-                if a.against:
+                if len(sides) > 1:
                     o, n = best["old"], best["new"]
                     print(f"{'':24s}   speed-up run {o['run_wall'] / n['run_wall']:.2f}x, "
                           f"whole process {o['process_wall'] / n['process_wall']:.2f}x", flush=True)
@@ -202,7 +215,7 @@ def main():
                                capture_output=True)
     if a.json:
         Path(a.json).write_text(json.dumps(results, indent=1))
-    total = {side: sum(r[side]["run_wall"] for r in results.values()) for side, _, _ in sides}
+    total = {side: sum(r[side]["run_wall"] for r in results.values()) for side, *_ in sides}
     sim = sum(r["new"]["simulated"] for r in results.values())
     print(f"total: {sim:.2f} s simulated, run wall " + ", ".join(f"{k} {v:.2f} s" for k, v in total.items()))
 

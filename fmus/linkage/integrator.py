@@ -37,7 +37,7 @@ import numpy as np
 from .jit import njit
 
 from .dynamics import AUX_PER_JOINT, AUX_SIZE, G_CL1, G_FLOOR, G_LB, G_ONSET, G_RB, G_STIFF, evaluate
-from .wear import G_WEVOLVE, accumulate
+from .wear import G_WEVOLVE, accumulate, restore_profiles, save_profiles
 
 # Dormand-Prince 5(4) tableau
 A21 = 1 / 5
@@ -443,11 +443,12 @@ def advance_or_keep(t, t_end, y, h, flags, vd0, mode, Jm, u_nut, u_load, G, cb, 
                     aux):
     """advance on copies of the state, committed only if the step succeeds with a finite state
     (the state is then unchanged by a failure).  Returns (next h, ok).  Evolving worn profiles are
-    state too: they live in G (wear.py), copied like the rest."""
+    state too: they live in G (wear.py), saved there and put back after a failure."""
     yw, fw, vw, mw, jw, aw = y.copy(), flags.copy(), vd0.copy(), mode.copy(), Jm.copy(), aux.copy()
     evolving = G[G_WEVOLVE] > 0.5
-    Gw = G.copy() if evolving else G
-    _, hn, ok = advance(t, t_end, yw, h, fw, vw, mw, jw, u_nut, u_load, Gw, cb, om, sl, atol, rtol, hmax, stats, aw)
+    if evolving:  # they wear in place; put back below if the step fails
+        save_profiles(G)
+    _, hn, ok = advance(t, t_end, yw, h, fw, vw, mw, jw, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats, aw)
     if ok:
         for i in range(yw.shape[0]):
             if not math.isfinite(yw[i]):
@@ -459,6 +460,6 @@ def advance_or_keep(t, t_end, y, h, flags, vd0, mode, Jm, u_nut, u_load, G, cb, 
         mode[:] = mw
         Jm[:, :] = jw
         aux[:] = aw
-        if evolving:
-            G[:] = Gw
+    elif evolving:
+        restore_profiles(G)
     return hn, ok

@@ -20,8 +20,8 @@ rule between the step's two ends), outside its error control: with wear off noth
 the numbers are those of a linkage without this module, bit for bit.
 
 Kernel data: the wear block of the packed parameter array G (its offsets below) and the profiles
-themselves, packed after it (row 2j the bearing and 2j + 1 the journal of joint j + 1), so the
-compiled entry points keep their signatures; the wear block of the aux array holds, per joint, the
+themselves, packed after it (row 2j the bearing and 2j + 1 the journal of joint j + 1), and room
+for a copy of them, so the compiled entry points keep their signatures; the wear block of the aux array holds, per joint, the
 data of the contact (angles in the two frames, normal force, slip speed, overlap half-angle).
 """
 
@@ -41,7 +41,7 @@ G_WSHARE = 58  # 58..61: the journal's share of the volume removed
 G_WEVOLVE = 62  # 1 when any profile evolves
 G_WSTART = 63  # wear accumulates in steps that start at or after this time [s]
 G_WNODES = 64  # nodes per profile
-G_PROF = 65  # the 8 profiles, nodes each
+G_PROF = 65  # the 8 profiles, nodes each; then room for a copy of them (save_profiles)
 # --- the wear block of aux (dynamics.py's own ends at 26) ---
 AUX_WEAR = 26
 AUX_WEAR_PER = 5  # bearing-frame angle, journal-frame angle, Fn, |v_slip|, overlap half-angle
@@ -56,19 +56,26 @@ def profile_at(G, row, phi):
     n = int(G[G_WNODES])
     base = G_PROF + row * n
     u = phi * (n / TWO_PI)
-    if not abs(u) < 1e12:  # a diverging trial stage (the step is rejected): NaN, never a read off the profile
-        return math.nan
-    u -= n * math.floor(u / n)
+    # into [0, n): one turn added or taken off in the usual case (exact, the same number as the
+    # general formula's), no integer modulo below (this runs twice per joint in every evaluation)
+    if u < 0.0:
+        u += n
+    elif u >= n:
+        u -= n
+    if u < 0.0 or u >= n:
+        if not abs(u) < 1e12:  # a diverging trial stage (the step is rejected): NaN, never a read off the profile
+            return math.nan
+        u -= n * math.floor(u / n)
     i = int(u)
     if i >= n:  # u rounded up to n
         i = n - 1
     elif i < 0:
         i = 0
     s = u - i
-    p0 = G[base + (i - 1) % n]
+    p0 = G[base + (i - 1 if i > 0 else n - 1)]
     p1 = G[base + i]
-    p2 = G[base + (i + 1) % n]
-    p3 = G[base + (i + 2) % n]
+    p2 = G[base + (i + 1 if i + 1 < n else i + 1 - n)]
+    p3 = G[base + (i + 2 if i + 2 < n else i + 2 - n)]
     return p1 + 0.5 * s * (p2 - p0 + s * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + s * (3.0 * (p1 - p2) + p3 - p0)))
 
 
@@ -114,11 +121,15 @@ def _deposit(G, row, centre, half, area):
     depth = area / dpsi / span  # per node cell fully covered
     i0 = int(math.floor(lo_u + 0.5))
     i1 = int(math.floor(hi_u + 0.5))
+    k = i0 % n  # node i's index, wrapped as the loop goes
     for i in range(i0, i1 + 1):
         lo = max(lo_u, i - 0.5)
         hi = min(hi_u, i + 0.5)
         if hi > lo:
-            G[base + i % n] += depth * (hi - lo)
+            G[base + k] += depth * (hi - lo)
+        k += 1
+        if k == n:
+            k = 0
 
 
 @njit(cache=True)
@@ -152,6 +163,34 @@ def accumulate(G, g_cl1, g_rb, g_lb, t0, h, aux0, aux1):
             _wear_at(G, j, aux1, 0.5 * h, rb, rj, length)
 
 
+@njit(cache=True)
+def _evolving_row(G, row):
+    j = row // 2
+    if G[G_WGEO + j] < 0.5 or G[G_WRATE + j] <= 0.0:
+        return False
+    return G[G_WSHARE + j] > 0.0 if row % 2 else G[G_WSHARE + j] < 1.0
+
+
+@njit(cache=True)
+def save_profiles(G):
+    """Copy the profiles that evolve into the room after them: a macro step wears them in place, and
+    a step that fails puts them back (restore_profiles), without a copy of G per macro step."""
+    n = int(G[G_WNODES])
+    for row in range(8):
+        if _evolving_row(G, row):
+            a = G_PROF + row * n
+            G[a + 8 * n:a + 9 * n] = G[a:a + n]
+
+
+@njit(cache=True)
+def restore_profiles(G):
+    n = int(G[G_WNODES])
+    for row in range(8):
+        if _evolving_row(G, row):
+            a = G_PROF + row * n
+            G[a:a + n] = G[a + 8 * n:a + 9 * n]
+
+
 # --- the Python side: the block's values, the outputs, the profile files ---
 
 def profiles_view(G: np.ndarray) -> np.ndarray:
@@ -161,7 +200,7 @@ def profiles_view(G: np.ndarray) -> np.ndarray:
 
 
 def block_size(nodes: int) -> int:
-    return G_PROF + 8 * nodes
+    return G_PROF + 16 * nodes  # the profiles and their copy
 
 
 def volume(prof_b: np.ndarray, prof_j: np.ndarray, rb: float, rj: float, length: float) -> float:

@@ -143,3 +143,31 @@ def test_bad_wear_input_names_the_parameter(tmp_path):
         LinkageModel({"joint1.clearance": 0.0, "joint1.wear.enabled": True})
     with pytest.raises(ValueError, match="joint3.wear.profile_file: cannot read"):
         LinkageModel({**CLEAR4, "joint3.wear.profile_file": str(tmp_path / "missing.csv")})
+
+
+@pytest.mark.parametrize("bad_input", [math.nan, 1e30])
+def test_a_failed_step_leaves_the_worn_profiles_as_they_were(bad_input):
+    """A macro step wears the profiles in place (integrator.advance_or_keep); one that fails puts them
+    back from their copy in G, with the rest of the state."""
+    wear = {f"joint{j}.wear.{q}": v for j in range(1, 5) for q, v in (("enabled", True), ("coefficient", 0.05))}
+    m, _ = _sine_run({**CLEAR4, **wear, "joint2.wear.journal_share": 0.5}, t_end=0.05)
+    before, y = m.profiles.copy(), m.y.copy()
+    assert before[0].max() > 0.0 and before[3].max() > 0.0
+    assert not m.step(1e-3, bad_input, 0.0)
+    assert np.array_equal(m.profiles, before) and np.array_equal(m.y, y)
+    assert all(m.step(1e-4, sine_velocity(0.05 + i * 1e-4), 0.0) for i in range(10))  # and it goes on wearing
+    assert (m.profiles >= before).all() and (m.profiles > before).any()
+
+
+def test_the_profiles_copy_holds_the_evolving_ones():
+    m = LinkageModel({**CLEAR4, "joint1.wear.enabled": True, "joint2.wear.enabled": True,
+                      "joint2.wear.journal_share": 1.0, "joint3.wear.enabled": True, "joint3.wear.coefficient": 0.0})
+    rng = np.random.default_rng(2)
+    m.profiles[:] = rng.uniform(0.0, 1e-6, m.profiles.shape)
+    kept = m.profiles.copy()
+    W.save_profiles(m.G)
+    m.profiles[:] += 1e-6
+    W.restore_profiles(m.G)
+    evolving = [0, 3]  # J1's bearing (journal_share 0), J2's journal (share 1); J3 does not wear (k = 0)
+    for row in range(8):
+        assert np.array_equal(m.profiles[row], kept[row] if row in evolving else kept[row] + 1e-6), row
