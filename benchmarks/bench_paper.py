@@ -193,10 +193,12 @@ def main():
         try:
             for name in names:
                 best: dict[str, dict] = {}
+                walls: dict[str, list] = {}
                 for _ in range(max(1, a.repeat)):
                     for side, py, root, sets in sides:  # alternate old and new: both see the same machine
                         case_file = case_path(name, root / "scenarios" / "paper")
                         d = run_child(py, HERE / "bench_paper.py", case_file, a.stop_time, root, sets)
+                        walls.setdefault(side, []).append(d["run_wall"])
                         if side not in best or d["run_wall"] < best[side]["run_wall"]:
                             best[side] = d
                 results[name] = best
@@ -207,7 +209,9 @@ def main():
                         print(line)
                 if len(sides) > 1:
                     o, n = best["old"], best["new"]
-                    print(f"{'':24s}   speed-up run {o['run_wall'] / n['run_wall']:.2f}x, "
+                    ratios = sorted(x / y for x, y in zip(walls["old"], walls["new"]))  # of the runs side by side
+                    print(f"{'':24s}   speed-up run {o['run_wall'] / n['run_wall']:.2f}x (median of the "
+                          f"{len(ratios)} pairs {ratios[len(ratios) // 2]:.2f}x), "
                           f"whole process {o['process_wall'] / n['process_wall']:.2f}x", flush=True)
         finally:
             if a.against:
