@@ -1,0 +1,66 @@
+"""The cost of wear tracking in the linkage model alone (no FMI, no master): the Table 4 clearances,
+a 10 mm 2 Hz sine velocity drive, 1.5 s at communication steps of 1e-4 s, run three ways in turn
+(best of --repeat each):
+
+    off       no wear
+    geometry  wear on with k = 0: the contact works on the (unworn) profiles, nothing accumulates
+              (the same numbers as off, bit for bit: the cost of reading the profiles)
+    wear      wear on in all four joints, k = 6e-6, H = 0.93 GPa (scenarios/life/paper_2hz.toml)
+
+    python benchmarks/bench_wear_cost.py [--repeat N]
+
+Prints the reference loop first, then per way the wall time, the integrator's counters and the
+ratio to off.  The whole co-simulation's figure is bench_paper.py's (`--new-set`, docs/life.md).
+"""
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+from flapcosim.linkage.model import LinkageModel
+
+V = 2 * math.pi * 2 * 0.005
+W = 2 * math.pi * 2
+CLEARANCES = {1: 3.95e-5, 2: 3.85e-5, 3: 3.75e-5, 4: 3.85e-5}
+OFF = {**{f"joint{j}.clearance": c for j, c in CLEARANCES.items()}, "initial.rod_velocity": V}
+WEAR = {**OFF, **{f"joint{j}.wear.{q}": v for j in CLEARANCES
+                  for q, v in (("enabled", True), ("coefficient", 6e-6), ("hardness", 0.93e9))}}
+GEOMETRY = {**WEAR, **{f"joint{j}.wear.coefficient": 0.0 for j in CLEARANCES}}
+
+
+def run(params, t_end=1.5, h=1e-4):
+    m = LinkageModel(params)
+    t0 = time.perf_counter()
+    for i in range(int(round(t_end / h))):
+        t = i * h
+        if not m.step(h, V * math.cos(W * t), 0.0, t_start=t):
+            raise SystemExit(f"bench_wear_cost: the step at t = {t:g} s failed")
+    return time.perf_counter() - t0, [int(x) for x in m.stats[:4]]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    a = ap.parse_args()
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from reference_loop import print_reference_loop
+
+    print_reference_loop()
+    ways = (("off", OFF), ("geometry", GEOMETRY), ("wear", WEAR))
+    for _, p in ways:
+        run(p, 0.01)  # numba's compile or cache load
+    best: dict = {}
+    for _ in range(max(1, a.repeat)):
+        for name, p in ways:  # in turn: all see the same machine
+            wall, counts = run(p)
+            if name not in best or wall < best[name][0]:
+                best[name] = (wall, counts)
+    for name, (wall, (steps, rejected, onsets, evals)) in best.items():
+        print(f"{name:9s} {wall:6.3f} s ({steps} steps, {rejected} rejected, {onsets} onsets, {evals} evaluations)"
+              f"  {wall / best['off'][0]:.3f} x off")
+
+
+if __name__ == "__main__":
+    main()
