@@ -10,7 +10,9 @@ a 10 mm 2 Hz sine velocity drive, 1.5 s at communication steps of 1e-4 s, run th
     python benchmarks/bench_wear_cost.py [--repeat N]
 
 Prints the reference loop first, then per way the wall time, the integrator's counters and the
-ratio to off.  The whole co-simulation's figure is bench_paper.py's (`--new-set`, docs/life.md).
+ratio to off; then the wear kernels one call at a time (in a compiled loop of 200,000 calls): a
+profile read, the worn clearance of four joints (an evaluation's), a step's Archard update of
+four joints in contact.  The whole co-simulation's figure is bench_paper.py's (`--new-set`, docs/life.md).
 """
 
 import argparse
@@ -18,6 +20,8 @@ import math
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 from flapcosim.linkage.model import LinkageModel
 
@@ -40,6 +44,50 @@ def run(params, t_end=1.5, h=1e-4):
     return time.perf_counter() - t0, [int(x) for x in m.stats[:4]]
 
 
+def kernels():
+    """Per call [us]: profile_at, worn_clearance of 4 joints, accumulate of 4 joints in contact."""
+    from numba import njit
+
+    from flapcosim.linkage import dynamics as D
+    from flapcosim.linkage import wear as Wr
+
+    G = LinkageModel(WEAR).G.copy()
+    aux = np.zeros(D.AUX_SIZE)
+    for j in range(4):  # a contact of 100 N slipping at 10 mm/s over the arc of a 1 um penetration
+        w = Wr.AUX_WEAR + j * Wr.AUX_WEAR_PER
+        aux[w:w + 5] = [1.0 + j, 2.0 + j, 100.0, 0.01, math.acos(3.9e-5 / (3.9e-5 + 1e-6))]
+
+    @njit
+    def reads(G, n):
+        s = 0.0
+        for i in range(n):
+            s += Wr.profile_at(G, 0, (0.001 * i) % 9.0 - 3.0)  # angles as a contact sees them
+        return s
+
+    @njit
+    def clearances(G, aux, n):
+        s = 0.0
+        for i in range(n):
+            for j in range(4):
+                s += Wr.worn_clearance(G, j, 3.9e-5, math.cos(0.001 * i), math.sin(0.001 * i), 1e-5, 0.1, 0.2, aux)
+        return s
+
+    @njit
+    def updates(G, aux, n):
+        for i in range(n):
+            Wr.accumulate(G, D.G_CL1, D.G_RB, D.G_LB, 0.0, 1e-5, aux, aux)
+
+    out = {}
+    for name, f, args in (("profile read", reads, (G,)), ("worn clearance, 4 joints", clearances, (G, aux.copy())),
+                          ("Archard update, 4 joints", updates, (G, aux))):
+        f(*args, 10)
+        n = 200_000
+        t0 = time.perf_counter()
+        f(*args, n)
+        out[name] = 1e6 * (time.perf_counter() - t0) / n
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=5)
@@ -60,6 +108,8 @@ def main():
     for name, (wall, (steps, rejected, onsets, evals)) in best.items():
         print(f"{name:9s} {wall:6.3f} s ({steps} steps, {rejected} rejected, {onsets} onsets, {evals} evaluations)"
               f"  {wall / best['off'][0]:.3f} x off")
+    for name, us in kernels().items():
+        print(f"{name:26s} {us:.3f} us per call")
 
 
 if __name__ == "__main__":

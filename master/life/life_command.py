@@ -10,6 +10,8 @@ of a [sweep]):
   report.md
 With a [sweep], DIR/life.json lists the missions and their lives.  --resume continues each mission
 from its last update when the life file and the scenarios resolve to the same definition.
+The runs of an update go to the local pool (--workers) or to a Dask cluster (--scheduler): the
+profiles travel with each run's job as text, its files come back with its row.
 """
 
 from __future__ import annotations

@@ -3,11 +3,11 @@
 Each update simulates every phase on the current profiles (the Linkage FMU starts from them,
 `jointN.wear.profile_file`, counts wear over the run's last cycles, `wear.start_time`, and writes
 the profiles it ends with, `jointN.wear.profile_output`).  The profiles travel with the run's job
-as text, and come back in its folder, so that a Dask worker needs no shared filesystem.  The rate per mission cycle of each
-profile is the share-weighted sum over the phases of (end - start) / counted cycles.  The
-extrapolation lets no joint's clearance grow by more than max_increment of itself: the clearance
-of a joint is c0 + max w_b + max w_j (the deepest points of bearing and journal aligned), and its
-rate is bounded by max rate_b + max rate_j.
+as text, and come back in its folder, so that a Dask worker needs no shared filesystem.  The rate
+per mission cycle of each profile is the share-weighted sum over the phases of (end - start) /
+counted cycles.  The extrapolation lets no joint's clearance grow by more than max_increment of
+itself: the clearance of a joint is c0 + max w_b + max w_j (the deepest points of bearing and
+journal aligned), and its rate is bounded by max rate_b + max rate_j.
 
 The indices compare each run with the phase's ideal run (every joint without clearance), over the
 same counted cycles: omega_error, the peak shaft speed's error [%] (Tables 6-7); alpha_rms, the RMS
