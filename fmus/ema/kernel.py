@@ -6,7 +6,8 @@ run every n-th of them), independent of the caller's communication steps.  Betwe
 samples the continuous dynamics are integrated with classical RK4 substeps no longer than
 `solver.max_substep` (and, for the switching inverter, a carrier period / substeps_per_carrier).
 
-Everything that evolves lives in three arrays: x (continuous), d (discrete floats), k (counters).
+Everything that evolves lives in three arrays: x (continuous: power.py's layout, the dynamics,
+the node temperatures and the energies), d (discrete floats), k (counters).
 """
 
 import math
@@ -15,27 +16,39 @@ import numpy as np
 from .jit import njit
 
 from .control import current_pi_step, pi_step
-from .dynamics import I_D, I_Q, NX, OMEGA, THETA, V_N, X_H, X_N, derivatives, prsm_force
+from .dynamics import I_D, I_Q, OMEGA, THETA, V_N, X_H, X_N, prsm_force
 from .inverter import leg_average, legs_to_alpha_beta, svpwm_duties
-from .parameters import (P_CC, P_FI, P_FPWM, P_FV, P_FX, P_HMAX, P_IMAX, P_KC, P_KII, P_KIV, P_KIX, P_KPI,
-                         P_KPV, P_KPX, P_LD, P_LEAD, P_LQ, P_NPWM, P_PN, P_PSI, P_VDC, P_WMAX, P_X0)
+from .parameters import (P_CC, P_CH, P_CR, P_CS, P_CW, P_DTH0, P_DTR0, P_DTS0, P_DTW0, P_FI, P_FPWM, P_FV, P_FX,
+                         P_HMAX, P_IMAX, P_KC, P_KII, P_KIV, P_KIX, P_KPI, P_KPV, P_KPX, P_LD, P_LEAD, P_LQ, P_NPWM,
+                         P_PN, P_TAMB, P_VDC, P_WMAX, P_X0)
 from .pmsm import electromagnetic_torque, inverse_park, park
+from .power import (E_EL, NX, T_H, T_R, T_S, T_W, full_derivatives,
+                    motor_constants, stored_energy)
 
 # discrete state d
 D_INT_X, D_INT_V, D_INT_D, D_INT_Q, D_W_REF, D_IQ_REF, D_UD, D_UQ, D_DA, D_DB, D_DC, D_T0 = range(12)
 # the coupling's memory: the last step's rod_position and its time, the last step's mean nut velocity
 D_ROD_X, D_ROD_T, D_VMEAN, D_ROD_V = 12, 13, 14, 15
-ND = 16
+# the mean powers of the last step (its energies / step): electrical, mechanical, copper, iron, inverter,
+# friction, damping (power.py's E_EL..E_DAMP in order)
+D_POWER = 16
+ND = 23
 DISCRETE_NAMES = ("int_position", "int_speed", "int_d", "int_q", "speed_ref", "iq_ref", "u_d", "u_q",
                   "duty_a", "duty_b", "duty_c", "t0", "rod_position", "rod_time",
-                  "nut_velocity_mean", "rod_velocity")
+                  "nut_velocity_mean", "rod_velocity", "power_electrical", "power_mechanical", "loss_copper",
+                  "loss_iron", "loss_inverter", "loss_friction", "loss_damping")
 # counters k
 K_SAMPLE = 0
 K_SUBSTEPS = 1  # RK4 substeps taken (a counter for benchmarks; 4 evaluations each)
 NK = 2
 # outputs y
 Y_NAMES = ("nut_velocity", "nut_position", "motor_speed", "motor_angle", "i_d", "i_q", "u_d", "u_q",
-           "motor_torque", "prsm_force", "anchorage_deflection", "nut_velocity_mean")
+           "motor_torque", "prsm_force", "anchorage_deflection", "nut_velocity_mean",
+           "power.electrical", "power.mechanical", "loss.copper", "loss.iron", "loss.inverter", "loss.friction",
+           "loss.damping", "efficiency", "temperature.winding", "temperature.stator", "temperature.magnet",
+           "temperature.housing", "energy.electrical", "energy.mechanical", "energy.copper", "energy.iron",
+           "energy.inverter", "energy.friction", "energy.damping", "energy.ambient", "energy.stored",
+           "energy.thermal")
 NY = len(Y_NAMES)
 
 TWO_PI = 2.0 * math.pi
@@ -47,6 +60,10 @@ def initial_state(p, t0):
     x = np.zeros(NX)
     x[X_N] = p[P_X0]
     x[THETA] = p[P_X0] * TWO_PI / p[P_LEAD]
+    x[T_W] = p[P_TAMB] + p[P_DTW0]
+    x[T_S] = p[P_TAMB] + p[P_DTS0]
+    x[T_R] = p[P_TAMB] + p[P_DTR0]
+    x[T_H] = p[P_TAMB] + p[P_DTH0]
     d = np.zeros(ND)
     d[D_T0] = t0
     d[D_ROD_T] = math.nan  # no rod_position seen yet
@@ -82,10 +99,10 @@ def controller_sample(x, d, k, cmd, rod_pos, p, mode):
 
 
 @njit(cache=True)
-def _deriv(x, mode, u1, u2, rod_force, p, dx, x0, v0, vr, tau):
+def _deriv(x, mode, u1, u2, s, rod_force, p, dx, x0, v0, vr, tau):
     """Derivatives with the inverter's voltages: (u_d, u_q) held (mode 0), or the
     stator-frame (u_alpha, u_beta) of a switching interval turned into dq at the
-    current rotor angle (mode 1).
+    current rotor angle (mode 1; s = the legs' on-time over the interval and their duties, for the losses).
 
     With `coupling.stiffness` / `coupling.damping` (K, C) set, the rod force is not held
     over the step: it follows the nut's motion relative to the rod's, tau seconds into the step,
@@ -102,21 +119,21 @@ def _deriv(x, mode, u1, u2, rod_force, p, dx, x0, v0, vr, tau):
         ud, uq = park(u1, u2, p[P_PN] * x[THETA])
     else:
         ud, uq = u1, u2
-    derivatives(x, ud, uq, rod_force, p, dx)
+    full_derivatives(x, ud, uq, s, rod_force, p, dx)
 
 
 @njit(cache=True)
-def _rk4(x, h, mode, u1, u2, rod_force, p, k1, k2, k3, k4, xt, x0, v0, vr, tau):
-    _deriv(x, mode, u1, u2, rod_force, p, k1, x0, v0, vr, tau)
+def _rk4(x, h, mode, u1, u2, s, rod_force, p, k1, k2, k3, k4, xt, x0, v0, vr, tau):
+    _deriv(x, mode, u1, u2, s, rod_force, p, k1, x0, v0, vr, tau)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k1[i]
-    _deriv(xt, mode, u1, u2, rod_force, p, k2, x0, v0, vr, tau + 0.5 * h)
+    _deriv(xt, mode, u1, u2, s, rod_force, p, k2, x0, v0, vr, tau + 0.5 * h)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k2[i]
-    _deriv(xt, mode, u1, u2, rod_force, p, k3, x0, v0, vr, tau + 0.5 * h)
+    _deriv(xt, mode, u1, u2, s, rod_force, p, k3, x0, v0, vr, tau + 0.5 * h)
     for i in range(NX):
         xt[i] = x[i] + h * k3[i]
-    _deriv(xt, mode, u1, u2, rod_force, p, k4, x0, v0, vr, tau + h)
+    _deriv(xt, mode, u1, u2, s, rod_force, p, k4, x0, v0, vr, tau + h)
     for i in range(NX):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -132,10 +149,30 @@ def outputs(x, d, p, y):
     y[5] = x[I_Q]
     y[6] = d[D_UD]
     y[7] = d[D_UQ]
-    y[8] = electromagnetic_torque(x[I_D], x[I_Q], p[P_LD], p[P_LQ], p[P_PN], p[P_PSI])
+    _, psi = motor_constants(x, p)
+    y[8] = electromagnetic_torque(x[I_D], x[I_Q], p[P_LD], p[P_LQ], p[P_PN], psi)
     y[9] = prsm_force(x, p)
     y[10] = x[X_H]
     y[11] = d[D_VMEAN]
+    for i in range(7):
+        y[12 + i] = d[D_POWER + i]
+    pe = d[D_POWER]
+    pm = d[D_POWER + 1]
+    # four-quadrant efficiency: output / input of whichever way the power flows, 0 while the DC bus
+    # and the load both give or both take
+    eff = 0.0
+    if pe > 0.0 and pm > 0.0:
+        eff = pm / pe
+    elif pe < 0.0 and pm < 0.0:
+        eff = pe / pm
+    y[19] = eff
+    for i in range(4):
+        y[20 + i] = x[T_W + i]
+    for i in range(8):
+        y[24 + i] = x[E_EL + i]
+    y[32] = stored_energy(x, p)
+    y[33] = (p[P_CW] * (x[T_W] - p[P_TAMB]) + p[P_CS] * (x[T_S] - p[P_TAMB]) + p[P_CR] * (x[T_R] - p[P_TAMB])
+             + p[P_CH] * (x[T_H] - p[P_TAMB]))
 
 
 @njit(cache=True)
@@ -153,6 +190,11 @@ def advance(x, d, k, t, t_end, cmd, rod_pos, rod_force, p, mode, y):
     k3 = np.empty(NX)
     k4 = np.empty(NX)
     xt = np.empty(NX)
+    s = np.empty(6)  # power.inverter_power's: the legs' on-time over a substep and duties (switching model)
+    s[3] = -1.0
+    e0 = np.empty(7)
+    for i in range(7):
+        e0[i] = x[E_EL + i]
     t_in = t  # the step's start: the rod-force correction's origin (_deriv)
     x0 = x[X_N]
     v0 = x[V_N]
@@ -192,10 +234,17 @@ def advance(x, d, k, t, t_end, cmd, rod_pos, rod_force, p, mode, y):
                     sa = leg_average(ta, tb, d[D_DA], period)
                     sb = leg_average(ta, tb, d[D_DB], period)
                     sc = leg_average(ta, tb, d[D_DC], period)
+                    s[0] = sa
+                    s[1] = sb
+                    s[2] = sc
+                    s[3] = d[D_DA]
+                    s[4] = d[D_DB]
+                    s[5] = d[D_DC]
                     ua, ub = legs_to_alpha_beta(sa, sb, sc, p[P_VDC])
-                    _rk4(x, h, 1, ua, ub, rod_force, p, k1, k2, k3, k4, xt, x0, v0, vr, t + i * h - t_in)
+                    _rk4(x, h, 1, ua, ub, s, rod_force, p, k1, k2, k3, k4, xt, x0, v0, vr, t + i * h - t_in)
                 else:
-                    _rk4(x, h, 0, d[D_UD], d[D_UQ], rod_force, p, k1, k2, k3, k4, xt, x0, v0, vr, t + i * h - t_in)
+                    _rk4(x, h, 0, d[D_UD], d[D_UQ], s, rod_force, p, k1, k2, k3, k4, xt, x0, v0, vr,
+                         t + i * h - t_in)
         t = t_stop
         if t_stop >= t_end:
             break
@@ -203,6 +252,8 @@ def advance(x, d, k, t, t_end, cmd, rod_pos, rod_force, p, mode, y):
     # integrates it moves its drive by what the nut moved (nut_velocity_mean)
     if t_end > t_in:
         d[D_VMEAN] = (x[X_N] - x0) / (t_end - t_in)
+        for i in range(7):
+            d[D_POWER + i] = (x[E_EL + i] - e0[i]) / (t_end - t_in)
     outputs(x, d, p, y)
     for i in range(NX):
         if not math.isfinite(x[i]):

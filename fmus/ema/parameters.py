@@ -29,7 +29,8 @@ _RPM = 2.0 * math.pi / 60.0
 
 PARAMETERS: tuple[Parameter, ...] = (
     # --- PMSM (Table 1, sheet §6.1) ---
-    Parameter("motor.resistance", 0.187, "Ohm", "SRC", "stator resistance per phase (dq R)"),
+    Parameter("motor.resistance", 0.187, "Ohm", "SRC",
+              "stator resistance per phase (dq R) at motor.reference_temperature"),
     Parameter("motor.inductance_d", 4.07e-3, "H", "SRC", "d-axis inductance (Ld = Lq assumed, surface PM)"),
     Parameter("motor.inductance_q", 4.07e-3, "H", "SRC", "q-axis inductance"),
     Parameter("motor.pole_pairs", 4.0, "1", "DER", "pole pairs pn ('pole number 8' read as 8 poles)"),
@@ -41,7 +42,8 @@ PARAMETERS: tuple[Parameter, ...] = (
     Parameter("motor.speed_limit", 1800.0 * _RPM, "rad/s", "ASSUMED", "speed reference limit (rated 1800 rpm)"),
     # --- inverter (sheet §6.2) ---
     Parameter("inverter.dc_voltage", 540.0, "V", "ASSUMED", "DC-bus voltage; SVPWM linear limit |u_dq| <= Vdc/sqrt(3)"),
-    Parameter("inverter.carrier_frequency", 10e3, "Hz", "ASSUMED", "PWM carrier frequency (switching model only)"),
+    Parameter("inverter.carrier_frequency", 10e3, "Hz", "ASSUMED",
+              "PWM carrier frequency (switching model; both models' switching losses)"),
     Parameter("inverter.substeps_per_carrier", 20.0, "1", "ASSUMED",
               "integration substeps per carrier period (switching model only)"),
     # --- controllers (sheet §6.3; gains fitted there to Table 4) ---
@@ -85,6 +87,51 @@ PARAMETERS: tuple[Parameter, ...] = (
               "at its velocity from the last steps' rod_position); 0 = held"),
     Parameter("coupling.damping", 0.0, "N.s/m", "DER",
               "dF/dv of rod_force by the nut velocity (e.g. the drive spring's damping); 0 = held"),
+    # --- losses (issue 25; docs/ema.md "Losses"): switches 1 = on, 0 = off ---
+    Parameter("losses.iron", 1.0, "1", "ASSUMED", "switch: Bertotti iron loss, a loss torque on the rotor"),
+    Parameter("losses.inverter", 1.0, "1", "ASSUMED", "switch: inverter conduction + switching losses (DC-bus draw)"),
+    Parameter("losses.resistance_temperature", 1.0, "1", "ASSUMED",
+              "switch: the winding resistance follows the winding temperature"),
+    Parameter("losses.flux_temperature", 1.0, "1", "ASSUMED", "switch: the magnet flux follows the magnet temperature"),
+    Parameter("motor.reference_temperature", 293.15, "K", "ASSUMED",
+              "temperature of motor.resistance and motor.flux_linkage (datasheet 20 degC)"),
+    Parameter("motor.resistance_temperature_coefficient", 0.00393, "1/K", "ASSUMED",
+              "alpha_Cu of R(T) = R (1 + alpha (T - T_ref)) (annealed copper, IEC 60028)"),
+    Parameter("motor.flux_temperature_coefficient", -0.0012, "1/K", "ASSUMED",
+              "reversible flux coefficient of the NdFeB magnets (Br, -0.11..-0.12 %/K in catalogues)"),
+    Parameter("iron.mass", 9.0, "kg", "ASSUMED", "stator core mass (teeth + yoke) of a 165 N.m, 31 kW PMSM"),
+    Parameter("iron.flux_density", 1.5, "T", "ASSUMED",
+              "peak core flux density at the magnet flux motor.flux_linkage (scales with |psi_dq|)"),
+    Parameter("iron.hysteresis_coefficient", 0.0169, "W/kg", "ASSUMED",
+              "Bertotti k_h, per Hz and T^beta (0.35 mm M270-35A class: P1.5/50 ~ 2.5 W/kg, P1.0/400 ~ 18 W/kg)"),
+    Parameter("iron.hysteresis_exponent", 2.0, "1", "ASSUMED", "Bertotti beta"),
+    Parameter("iron.eddy_coefficient", 5.0e-5, "W/kg", "ASSUMED", "Bertotti k_e, per Hz^2 and T^2 (as k_h)"),
+    Parameter("iron.excess_coefficient", 4.6e-4, "W/kg", "ASSUMED", "Bertotti k_x, per (Hz.T)^1.5 (as k_h)"),
+    Parameter("inverter.igbt.threshold_voltage", 0.9, "V", "ASSUMED",
+              "IGBT V_CE0 (1200 V / 100 A module class, datasheet output curve at 125 degC)"),
+    Parameter("inverter.igbt.resistance", 9.5e-3, "Ohm", "ASSUMED", "IGBT r_CE (as V_CE0)"),
+    Parameter("inverter.diode.threshold_voltage", 1.0, "V", "ASSUMED", "freewheeling diode V_F0 (as V_CE0)"),
+    Parameter("inverter.diode.resistance", 7.5e-3, "Ohm", "ASSUMED", "freewheeling diode r_F (as V_CE0)"),
+    Parameter("inverter.switching_energy", 22e-3, "J", "ASSUMED",
+              "E_on + E_off + E_rr per switching period of a leg at the reference current and voltage"),
+    Parameter("inverter.switching_reference_current", 100.0, "A", "ASSUMED", "datasheet current of the energies"),
+    Parameter("inverter.switching_reference_voltage", 600.0, "V", "ASSUMED", "datasheet voltage of the energies"),
+    # --- thermal network (thermal.py): winding, stator iron, rotor (magnets + screw), housing, ambient ---
+    Parameter("thermal.ambient", 298.15, "K", "ASSUMED", "ambient temperature (25 degC)"),
+    Parameter("thermal.capacity.winding", 1200.0, "J/K", "ASSUMED", "winding heat capacity (~3 kg copper)"),
+    Parameter("thermal.capacity.stator", 4500.0, "J/K", "ASSUMED", "stator iron heat capacity (~10 kg steel)"),
+    Parameter("thermal.capacity.rotor", 3500.0, "J/K", "ASSUMED", "rotor, magnets and screw (~8 kg steel)"),
+    Parameter("thermal.capacity.housing", 7000.0, "J/K", "ASSUMED", "housing (~8 kg aluminium)"),
+    Parameter("thermal.resistance.winding_stator", 0.02, "K/W", "ASSUMED", "winding to stator (slot liner, impregnation)"),
+    Parameter("thermal.resistance.stator_housing", 0.01, "K/W", "ASSUMED", "stator to housing (shrink fit)"),
+    Parameter("thermal.resistance.rotor_stator", 0.15, "K/W", "ASSUMED", "rotor to stator (air gap)"),
+    Parameter("thermal.resistance.rotor_housing", 0.3, "K/W", "ASSUMED", "rotor to housing (bearings, nut)"),
+    Parameter("thermal.resistance.housing_ambient", 0.08, "K/W", "ASSUMED",
+              "housing to ambient (natural convection + mounting)"),
+    Parameter("thermal.initial_rise.winding", 0.0, "K", "ASSUMED", "initial winding temperature above ambient"),
+    Parameter("thermal.initial_rise.stator", 0.0, "K", "ASSUMED", "initial stator temperature above ambient"),
+    Parameter("thermal.initial_rise.rotor", 0.0, "K", "ASSUMED", "initial rotor temperature above ambient"),
+    Parameter("thermal.initial_rise.housing", 0.0, "K", "ASSUMED", "initial housing temperature above ambient"),
 )
 
 # the parameter sheet's values of the gains recalibrated to [A24] Tables 4 and 5 (docs/ema-calibration.md,
@@ -136,7 +183,45 @@ P_X0 = PARAM_INDEX["initial.position"]
 P_HMAX = PARAM_INDEX["solver.max_substep"]
 P_KC = PARAM_INDEX["coupling.stiffness"]
 P_CC = PARAM_INDEX["coupling.damping"]
+P_SW_FE = PARAM_INDEX["losses.iron"]
+P_SW_INV = PARAM_INDEX["losses.inverter"]
+P_SW_RT = PARAM_INDEX["losses.resistance_temperature"]
+P_SW_PSIT = PARAM_INDEX["losses.flux_temperature"]
+P_TREF = PARAM_INDEX["motor.reference_temperature"]
+P_ALPHA = PARAM_INDEX["motor.resistance_temperature_coefficient"]
+P_KPSI = PARAM_INDEX["motor.flux_temperature_coefficient"]
+P_MFE = PARAM_INDEX["iron.mass"]
+P_BFE = PARAM_INDEX["iron.flux_density"]
+P_KH = PARAM_INDEX["iron.hysteresis_coefficient"]
+P_BETA = PARAM_INDEX["iron.hysteresis_exponent"]
+P_KE = PARAM_INDEX["iron.eddy_coefficient"]
+P_KX = PARAM_INDEX["iron.excess_coefficient"]
+P_VCE0 = PARAM_INDEX["inverter.igbt.threshold_voltage"]
+P_RCE = PARAM_INDEX["inverter.igbt.resistance"]
+P_VF = PARAM_INDEX["inverter.diode.threshold_voltage"]
+P_RF = PARAM_INDEX["inverter.diode.resistance"]
+P_ESW = PARAM_INDEX["inverter.switching_energy"]
+P_IREF = PARAM_INDEX["inverter.switching_reference_current"]
+P_VREF = PARAM_INDEX["inverter.switching_reference_voltage"]
+P_TAMB = PARAM_INDEX["thermal.ambient"]
+P_CW = PARAM_INDEX["thermal.capacity.winding"]
+P_CS = PARAM_INDEX["thermal.capacity.stator"]
+P_CR = PARAM_INDEX["thermal.capacity.rotor"]
+P_CH = PARAM_INDEX["thermal.capacity.housing"]
+P_RWS = PARAM_INDEX["thermal.resistance.winding_stator"]
+P_RSH = PARAM_INDEX["thermal.resistance.stator_housing"]
+P_RRS = PARAM_INDEX["thermal.resistance.rotor_stator"]
+P_RRH = PARAM_INDEX["thermal.resistance.rotor_housing"]
+P_RHA = PARAM_INDEX["thermal.resistance.housing_ambient"]
+P_DTW0 = PARAM_INDEX["thermal.initial_rise.winding"]
+P_DTS0 = PARAM_INDEX["thermal.initial_rise.stator"]
+P_DTR0 = PARAM_INDEX["thermal.initial_rise.rotor"]
+P_DTH0 = PARAM_INDEX["thermal.initial_rise.housing"]
 N_PARAMS = len(PARAMETERS)
+
+SWITCHES = ("losses.iron", "losses.inverter", "losses.resistance_temperature", "losses.flux_temperature")
+# every loss and temperature dependence off: the paper's constant-parameter PMSM
+LOSSES_OFF: dict[str, float] = {n: 0.0 for n in SWITCHES}
 
 # inverter models (the FMU's Integer parameter `inverter.model`)
 INVERTER_AVERAGE = 0
@@ -173,6 +258,17 @@ def pack(values: dict[str, float]) -> np.ndarray:
               "coupling.stiffness", "coupling.damping"):
         if v[n] < 0.0:
             raise ValueError(f"parameter '{n}' must be >= 0, got {v[n]!r}")
+    _positive(v, "iron.flux_density", "inverter.switching_reference_current", "inverter.switching_reference_voltage",
+              "thermal.ambient", "motor.reference_temperature", *(n for n in v if n.startswith(("thermal.capacity.",
+                                                                                                "thermal.resistance."))))
+    for n in ("iron.mass", "iron.hysteresis_coefficient", "iron.hysteresis_exponent", "iron.eddy_coefficient",
+              "iron.excess_coefficient", "inverter.igbt.threshold_voltage", "inverter.igbt.resistance",
+              "inverter.diode.threshold_voltage", "inverter.diode.resistance", "inverter.switching_energy"):
+        if v[n] < 0.0:
+            raise ValueError(f"parameter '{n}' must be >= 0, got {v[n]!r}")
+    for n in SWITCHES:
+        if v[n] not in (0.0, 1.0):
+            raise ValueError(f"parameter '{n}' is a switch: 0 or 1, got {v[n]!r}")
     _divisor(v, "control.current.sample_rate", "control.speed.sample_rate")
     _divisor(v, "control.current.sample_rate", "control.position.sample_rate")
     return np.array([v[p.name] for p in PARAMETERS], dtype=np.float64)

@@ -51,6 +51,12 @@ UNITS: dict[str, tuple[dict[str, int], float]] = {
     "Wb": ({"kg": 1, "m": 2, "s": -2, "A": -1}, 1.0),
     "K": ({"K": 1}, 1.0),
     "1/s2": ({"s": -2}, 1.0),  # EMA position-loop integral gain
+    # the EMA's losses and thermal network
+    "1/K": ({"K": -1}, 1.0),
+    "T": ({"kg": 1, "s": -2, "A": -1}, 1.0),
+    "W/kg": ({"m": 2, "s": -3}, 1.0),
+    "J/K": ({"kg": 1, "m": 2, "s": -2, "K": -1}, 1.0),
+    "K/W": ({"kg": -1, "m": -2, "s": 3, "K": 1}, 1.0),
 }
 
 

@@ -1,7 +1,7 @@
 """The monolithic reference: the EMA and the linkage integrated together in one process, no FMI.
 
-The same equations as the two FMUs (`flapcosim.ema.dynamics.derivatives`,
-`flapcosim.linkage.dynamics.evaluate`) and the same discrete controller
+The same equations as the two FMUs (`flapcosim.ema.power.full_derivatives`, losses and thermal
+network included, `flapcosim.linkage.dynamics.evaluate`) and the same discrete controller
 (`flapcosim.ema.kernel.controller_sample`, sampled at the current-loop rate), but the coupling
 is exact: the linkage's drive sees the nut velocity of the same instant (x_d = its integral),
 the nut sees the drive force of the same instant, and the controller samples the rod position
@@ -20,9 +20,10 @@ from numba import njit
 from ..cosim import interrupt
 from ..cosim.errors import Interrupted
 from ..ema import kernel as EK
-from ..ema.dynamics import NX, V_N, X_N, derivatives
+from ..ema.dynamics import V_N, X_N
 from ..ema.parameters import DEFAULTS as EMA_DEFAULTS
 from ..ema.parameters import P_FI, pack
+from ..ema.power import NX, full_derivatives
 from ..linkage.dynamics import AUX_FDRIVE, AUX_SIZE, AUX_THDD, S, evaluate
 from ..linkage.integrator import A21, A31, A32, A41, A42, A43, A51, A52, A53, A54, A61, A62, A63, A64, A65
 from ..linkage.integrator import B1, B3, B4, B5, B6, error_norm, latch_contacts, next_step, onset_step
@@ -30,7 +31,9 @@ from ..linkage.model import LinkageModel
 
 RTOL = 1e-8  # relative tolerance of the joint integration
 ATOL_SCALE = 1e-2  # the linkage's absolute tolerances times this
-EMA_ATOL = np.array([1e-6, 1e-6, 1e-9, 1e-6, 1e-12, 1e-9, 1e-12, 1e-9])  # i_d, i_q, theta, omega, x_n, v_n, x_h, v_h
+# i_d, i_q, theta, omega, x_n, v_n, x_h, v_h; then the node temperatures and the energies (flapcosim.ema.power)
+EMA_ATOL = np.concatenate([[1e-6, 1e-6, 1e-9, 1e-6, 1e-12, 1e-9, 1e-12, 1e-9], np.full(NX - 8, 1e-6)])
+AVERAGE_INVERTER = np.full(6, -1.0)  # power.inverter_power's leg data: the average-value inverter's
 
 
 @njit(cache=True)
@@ -38,7 +41,7 @@ def _rhs(z, ud, uq, u_load, p, G, cb, om, sl, flags, vd0, aux):
     x = z[:NX]
     dy = evaluate(z[NX:], x[V_N], u_load, G, cb, om, sl, flags, vd0, aux)
     dx = np.empty(NX)
-    derivatives(x, ud, uq, aux[AUX_FDRIVE], p, dx)
+    full_derivatives(x, ud, uq, AVERAGE_INVERTER, aux[AUX_FDRIVE], p, dx)
     dz = np.empty(z.shape[0])
     dz[:NX] = dx
     dz[NX:] = dy
