@@ -77,7 +77,7 @@ def test_iron_flux_density_follows_the_stator_flux():
 def test_copper_loss_with_the_winding_resistance_at_its_temperature():
     p = pack({})
     t_w = 273.15 + 120.0
-    r_hand = 0.187 * (1.0 + 0.00393 * 100.0)  # 20 -> 120 degC
+    r_hand = 0.187 * (1.0 + 0.00393 * 95.0)  # 25 degC (the reference: [A24]'s runs) -> 120 degC
     i_d, i_q = 3.0, 40.0
     dx = _rates(_state(i_d=i_d, i_q=i_q, t_w=t_w), p)
     assert dx[power.E_CU] == pytest.approx(1.5 * r_hand * (i_d ** 2 + i_q ** 2), rel=1e-12)
@@ -88,12 +88,12 @@ def test_copper_loss_with_the_winding_resistance_at_its_temperature():
 
 
 def test_magnet_temperature_derates_the_flux_and_the_torque():
-    m = EmaModel({"thermal.initial_rise.rotor": 75.0})  # 25 + 75 = 100 degC: 80 K above 20 degC
+    m = EmaModel({"thermal.initial_rise.rotor": 75.0})  # 25 + 75 = 100 degC: 75 K above the reference
     m.initialize()
     m.x[power.I_Q] = 10.0
     from flapcosim.ema import compiled
     compiled.outputs(m.x, m.d, m.packed_parameters, m.y)
-    psi = 0.338 * (1.0 - 0.0012 * 80.0)
+    psi = 0.338 * (1.0 - 0.0012 * 75.0)
     assert m.output("motor_torque") == pytest.approx(1.5 * 4 * psi * 10.0, rel=1e-12)
     # the back-EMF term of the q equation uses the same flux
     omega = 50.0
