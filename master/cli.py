@@ -32,6 +32,7 @@ MODULE_VERBS = {
     "compare": ("flapcosim.sweeps.compare", "compare a sweep's or a report's metrics with a stored reference"),
     "report": ("flapcosim.paper.report", "reproduce the paper's results and write a report"),
     "life": ("flapcosim.life.life_command", "predict the joints' wear over a mission's cycles (Archard, worn profiles)"),
+    "duty": ("flapcosim.duty.duty_command", "the EMA's heating over a duty (cycle-averaged) and its energy per cycle"),
     "export-ssp": ("flapcosim.interop.ssp_export", "export a scenario as an SSP 1.0 package"),
     "plot": ("flapcosim.cosim.plot", "plot a run's results (and other runs against it)"),
     "validate": ("flapcosim.interop.validate", "check an FMU: the project's checks and fmpy's"),

@@ -93,12 +93,26 @@ def test_studies_are_not_imported_by_sweeps_or_paper():
 
 
 def test_the_life_study_stands_beside_the_paper():
-    # life (`flapcosim life`) builds on cosim and sweeps; only the CLI imports it, and it not the paper
+    # life (`flapcosim life`) builds on cosim and sweeps; only the CLI imports it (and the duty study
+    # its generic multi-scale loop), and it not the paper
     assert "flapcosim.sweeps.pool" in GRAPH["flapcosim.life.life_command"]
     bad = [f"{m} imports {t}" for m, ts in GRAPH.items() if not m.startswith(("flapcosim.life", "flapcosim.cli"))
-           for t in ts if t.startswith("flapcosim.life")]
+           for t in ts if t.startswith("flapcosim.life")
+           and not (m.startswith("flapcosim.duty") and t == "flapcosim.life.multiscale")]
     bad += [f"{m} imports {t}" for m, ts in GRAPH.items() if m.startswith("flapcosim.life")
             for t in ts if t.startswith(("flapcosim.paper", "flapcosim.interop"))]
+    assert not bad, "\n".join(bad)
+
+
+def test_the_duty_study_stands_beside_the_paper():
+    # duty (`flapcosim duty`) builds on cosim, the EMA's thermal network and life's multi-scale loop;
+    # only the CLI imports it
+    assert "flapcosim.life.multiscale" in GRAPH["flapcosim.duty.heating"]
+    assert "flapcosim.cosim.runner" in GRAPH["flapcosim.duty.cycles"]
+    bad = [f"{m} imports {t}" for m, ts in GRAPH.items() if not m.startswith(("flapcosim.duty", "flapcosim.cli"))
+           for t in ts if t.startswith("flapcosim.duty")]
+    bad += [f"{m} imports {t}" for m, ts in GRAPH.items() if m.startswith("flapcosim.duty")
+            for t in ts if t.startswith(("flapcosim.paper", "flapcosim.interop", "flapcosim.sweeps", "flapcosim.calibrate"))]
     assert not bad, "\n".join(bad)
 
 
