@@ -22,8 +22,7 @@ from .parameters import (P_CC, P_CH, P_CR, P_CS, P_CW, P_DTH0, P_DTR0, P_DTS0, P
                          P_HMAX, P_IMAX, P_KC, P_KII, P_KIV, P_KIX, P_KPI, P_KPV, P_KPX, P_LD, P_LEAD, P_LQ, P_NPWM,
                          P_PN, P_TAMB, P_VDC, P_WMAX, P_X0)
 from .pmsm import electromagnetic_torque, inverse_park, park
-from .power import (E_EL, NX, T_H, T_R, T_S, T_W, full_derivatives,
-                    motor_constants, stored_energy)
+from .power import E_EL, NX, T_H, T_R, T_S, T_W, full_derivatives, motor_constants, stored_energy
 
 # discrete state d
 D_INT_X, D_INT_V, D_INT_D, D_INT_Q, D_W_REF, D_IQ_REF, D_UD, D_UQ, D_DA, D_DB, D_DC, D_T0 = range(12)

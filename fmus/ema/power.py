@@ -27,10 +27,10 @@ from .dynamics import I_D, I_Q, OMEGA, THETA, V_H, V_N, X_H, X_N
 from .inverter import svpwm_duties
 from .jit import njit
 from .losses import flux_at, flux_density, inverter_loss, iron_loss_torque, phase_currents, resistance_at
-from .parameters import (P_ALPHA, P_B, P_BETA, P_BFE, P_CA, P_CP, P_FB, P_FC, P_FPWM, P_FQ, P_FS, P_GAP, P_IREF,
-                         P_J, P_KA, P_KE, P_KH, P_KP, P_KPSI, P_KX, P_LD, P_LEAD, P_LQ, P_MFE, P_MH, P_MN, P_PN,
-                         P_PSI, P_R, P_RCE, P_RF, P_SW_FE, P_SW_INV, P_SW_PSIT, P_SW_RT, P_TREF, P_VCE0, P_VDC,
-                         P_VF, P_VREF, P_W1R, P_WEPS, P_ESW)
+from .parameters import (P_ALPHA, P_B, P_BETA, P_BFE, P_CA, P_CP, P_ESW, P_FB, P_FC, P_FPWM, P_FQ, P_FS, P_GAP,
+                         P_IREF, P_J, P_KA, P_KE, P_KH, P_KP, P_KPSI, P_KX, P_LD, P_LEAD, P_LQ, P_MFE, P_MH, P_MN,
+                         P_PN, P_PSI, P_R, P_RCE, P_RF, P_SW_FE, P_SW_INV, P_SW_PSIT, P_SW_RT, P_TREF, P_VCE0,
+                         P_VDC, P_VF, P_VREF, P_W1R, P_WEPS)
 from .pmsm import inverse_park
 from .roller_screw import contact_force, friction_force
 from .thermal import network_derivatives

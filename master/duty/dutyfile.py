@@ -99,7 +99,6 @@ def load_duty(path, sets: list[tuple[str, object]] = ()) -> Duty:
     extra = sorted(set(raw) - known)
     if extra:
         raise InputError(f"{file}: unknown key(s) {', '.join(extra)} (expected {', '.join(sorted(known))})")
-    overrides = []
     for key, value in sets:
         head, _, rest = key.partition(".")
         if head in ("heating", "energy") and rest:

@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 from flapcosim.ema import losses, power, thermal
-from flapcosim.ema.inverter import svpwm_duties
 from flapcosim.ema.model import EmaModel, simulate
-from flapcosim.ema.parameters import DEFAULTS, LOSSES_OFF, PARAM_INDEX, pack
+from flapcosim.ema.parameters import DEFAULTS, LOSSES_OFF, pack
 
 D = DEFAULTS
 
@@ -275,4 +274,3 @@ def test_switches_off_make_temperatures_irrelevant():
 def test_a_switch_must_be_0_or_1():
     with pytest.raises(ValueError, match="losses.iron"):
         pack({"losses.iron": 0.5})
-    assert PARAM_INDEX["losses.iron"] >= 0
