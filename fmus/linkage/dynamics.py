@@ -96,10 +96,9 @@ def _chol_apply(L, x, nb):
 
 
 @njit(cache=True)
-def _gauss_solve(A, b, m):
-    """Dense solve with partial pivoting (the m x m Schur complement)."""
-    A = A.copy()
-    x = b.copy()
+def _gauss_solve(A, x, m):
+    """Dense solve with partial pivoting (the m x m Schur complement) in place: x holds b on entry, A
+    is overwritten."""
     for c in range(m):
         p = c
         for r in range(c + 1, m):
@@ -133,6 +132,27 @@ def _mass_solve(diag, Lr, nr, rhs, n, out):
             out[i] = rhs[i]
     xr = out[XA:XA + nr]
     _chol_apply(Lr, xr, nr)
+
+
+@njit(cache=True)
+def _mass_solve_row(diag, Lr, nr, J, X, r, n):
+    """X[r] = M^-1 J[r] (as _mass_solve, without the row views: its zeros stay zero)."""
+    for i in range(n):
+        if i < XA or i >= XA + nr:
+            if J[r, i] != 0.0:
+                X[r, i] = J[r, i] / diag[i]
+        else:
+            X[r, i] = J[r, i]
+    for i in range(nr):
+        s = X[r, XA + i]
+        for k in range(i):
+            s -= Lr[i, k] * X[r, XA + k]
+        X[r, XA + i] = s / Lr[i, i]
+    for i in range(nr - 1, -1, -1):
+        s = X[r, XA + i]
+        for k in range(i + 1, nr):
+            s -= Lr[k, i] * X[r, XA + k]
+        X[r, XA + i] = s / Lr[i, i]
 
 
 @njit(cache=True)
@@ -385,26 +405,35 @@ def evaluate(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux):
     acc = a0
     if m > 0:
         wb = G[G_BAUM]
-        MinvJt = np.empty((m, n))  # row r: M^-1 J_r^T
+        # J is sparse (2-5 entries a row): its products skip the exact zeros, which add nothing (the
+        # sums are the dense loops' with their zero terms left out, the same numbers)
+        nz = np.empty((m, n), dtype=np.int64)
+        nnz = np.zeros(m, dtype=np.int64)
+        MinvJt = np.zeros((m, n))  # row r: M^-1 J_r^T
         for r in range(m):
-            _mass_solve(diag, Lr, nr, J[r], n, MinvJt[r])
-        A = np.zeros((m, m))
-        rhs = np.zeros(m)
+            for i in range(n):
+                if J[r, i] != 0.0:
+                    nz[r, nnz[r]] = i
+                    nnz[r] += 1
+            _mass_solve_row(diag, Lr, nr, J, MinvJt, r, n)
+        A = np.empty((m, m))
+        rhs = np.empty(m)
         for r in range(m):
             dphi_r = 0.0
             ja0 = 0.0
-            for i in range(n):
+            for p in range(nnz[r]):
+                i = nz[r, p]
                 dphi_r += J[r, i] * v[i]
                 ja0 += J[r, i] * a0[i]
             rhs[r] = gam_v[r] - 2.0 * wb * dphi_r - wb * wb * phi_v[r] - ja0
             for cidx in range(m):
                 sacc = 0.0
-                for i in range(n):
+                for p in range(nnz[r]):
+                    i = nz[r, p]
                     sacc += J[r, i] * MinvJt[cidx, i]
                 A[r, cidx] = sacc
-        lam = _gauss_solve(A, rhs, m)
-        acc = a0.copy()
-        for i in range(n):
+        lam = _gauss_solve(A, rhs, m)  # A and rhs are scratch: solved in place
+        for i in range(n):  # acc is a0: corrected in place
             sacc = 0.0
             for r in range(m):
                 sacc += MinvJt[r, i] * lam[r]
