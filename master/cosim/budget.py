@@ -2,9 +2,10 @@
 
 `flapcosim check` prints the estimate; `flapcosim run` refuses a run of more than
 MAX_STEPS macro steps, or one whose timeseries.csv would not fit on the disk,
-unless given --force.  The CSV estimate assumes BYTES_PER_VALUE per value: "%.17g"
-gives 17 significant digits, a sign, a point and a three-digit exponent at most
-(24 with the comma); most values are that long.
+unless given --force.  The CSV estimate assumes BYTES_PER_VALUE per value: the
+shortest round-trip text of a double is at most 24 characters with its comma
+(17 significant digits, a sign, a point, an exponent), and takes 16-19 in the
+project's results (the demo's and the paper cases' timeseries.csv).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from pathlib import Path
 from .errors import InputError
 
 MAX_STEPS = 10**9
-BYTES_PER_VALUE = 24
+BYTES_PER_VALUE = 20
 
 
 @dataclass

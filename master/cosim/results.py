@@ -1,9 +1,10 @@
 """Results of a run: the time series in memory, and the files written next to them.
 
 DIR/timeseries.csv  first column `time`, then one column per recorded variable
-                    named `instance.variable`, SI values (fmpy.util.read_csv, pandas).
-                    Written as the run goes and flushed at least every second, so
-                    a run that is killed keeps all but its last second.
+                    named `instance.variable`, SI values (fmpy.util.read_csv, pandas),
+                    each the shortest text that reads back as the same double, bit
+                    for bit.  Written as the run goes and flushed at least every
+                    second, so a run that is killed keeps all but its last second.
 DIR/run.json        the scenario as resolved, FMU files with SHA-256, tool
                     versions, algorithm, step, steps, the unit of every column,
                     wall time, real-time factor, status and message.  Written
@@ -23,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import orjson
 
 
 @dataclass
@@ -112,11 +114,25 @@ def make_dir(out_dir: Path) -> Path:
     return out_dir
 
 
+def csv_lines(block: np.ndarray) -> bytes:
+    """The rows of `block` (2-D) as CSV lines, each value in the fewest digits that read back as the
+    same double (as Python's repr chooses them; orjson writes the whole array several times faster
+    than "%.17g" formats it, which was the costliest part of recording).  orjson writes no NaN or
+    infinity: a block that holds one is written value by value with repr."""
+    if block.shape[0] == 0:
+        return b""
+    block = np.ascontiguousarray(block, dtype=float)
+    if np.isfinite(block).all():
+        return orjson.dumps(block, option=orjson.OPT_SERIALIZE_NUMPY)[2:-2].replace(b"],[", b"\n") + b"\n"
+    return "".join([",".join(map(repr, row)) + "\n" for row in block.tolist()]).encode()
+
+
 def write(result: RunResult, out_dir: Path) -> None:
     """Write both files of a finished result at once (sweeps, or a run without a live writer)."""
     out_dir = make_dir(out_dir)
-    header = ",".join(result.columns)
-    np.savetxt(out_dir / "timeseries.csv", result.data, delimiter=",", header=header, comments="", fmt="%.17g")
+    with open(out_dir / "timeseries.csv", "wb") as f:
+        f.write((",".join(result.columns) + "\n").encode())
+        f.write(csv_lines(result.data))
     write_meta(result, out_dir)
 
 
@@ -125,8 +141,9 @@ class LiveFiles:
 
     `running` writes run.json ("running"), `start` the CSV header; `add` keeps a row,
     `tick` writes the rows kept once the last write is FLUSH_EVERY seconds old,
-    in one write of whole lines (the file never ends in half a row); `finish`
-    writes the rest and the final run.json.  A failed write is an OSError.
+    formatted together (csv_lines) in one write of whole lines (the file never
+    ends in half a row); `finish` writes the rest and the final run.json.  A
+    failed write is an OSError.
     """
 
     FLUSH_EVERY = 1.0
@@ -135,8 +152,7 @@ class LiveFiles:
         self.dir = make_dir(out_dir)
         self.csv_path = self.dir / "timeseries.csv"
         self._f = None
-        self._fmt = ""
-        self._pending: list[str] = []
+        self._pending: list = []  # numpy rows not written yet
         self._due = 0.0
 
     def running(self, result: RunResult) -> None:
@@ -144,21 +160,25 @@ class LiveFiles:
 
     def start(self, result: RunResult) -> None:
         self._f = open(self.csv_path, "wb", buffering=0)
-        self._fmt = ",".join(["%.17g"] * len(result.columns)) + "\n"
-        self._pending = [",".join(result.columns) + "\n"]
-        self._write()
+        self._f.write((",".join(result.columns) + "\n").encode())
+        self._due = time.monotonic() + self.FLUSH_EVERY
 
     def add(self, row) -> None:
-        self._pending.append(self._fmt % tuple(row.tolist()))  # Python floats format faster than numpy's
+        self._pending.append(row)
 
     def tick(self, now: float) -> None:
         """`now`: time.monotonic()."""
         if now >= self._due:
             self._write()
 
+    def flush(self) -> None:
+        """Write the rows kept so far now."""
+        if self._f is not None:
+            self._write()
+
     def _write(self) -> None:
         if self._pending:
-            self._f.write("".join(self._pending).encode())
+            self._f.write(csv_lines(np.vstack(self._pending)))
             self._pending.clear()
         self._due = time.monotonic() + self.FLUSH_EVERY
 

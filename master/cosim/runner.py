@@ -212,6 +212,11 @@ def run_scenario(sc: Scenario, out_dir: Path | None = None, progress: bool = Fal
             if integrators:  # Model Exchange instances: their integrators' steps, events and root findings
                 result.info["step_statistics"]["integrators"] = integrators
             bar.close()
+            if files is not None:  # the rows' text is part of the run's time (finish reports a failure)
+                try:
+                    files.flush()
+                except OSError:
+                    pass
             result.wall_time = time.perf_counter() - wall0
             system.free()
             if files is not None:

@@ -62,7 +62,7 @@ def test_run_refuses_a_csv_larger_than_the_free_disk(tmp_path, capsys, oscillato
     monkeypatch.setattr(budget, "free_bytes", lambda folder: 500)
     assert main(["run", str(DEMO), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
-    assert "run refused: timeseries.csv would take about 48.1 kB, more than the 500 B free for" in err
+    assert "run refused: timeseries.csv would take about 40.1 kB, more than the 500 B free for" in err
     assert main(["run", str(DEMO), "--out", str(tmp_path / "o"), "--force", "--quiet"]) == 0
 
 
