@@ -114,6 +114,18 @@ def make_dir(out_dir: Path) -> Path:
     return out_dir
 
 
+def csv_header(columns: list[str]) -> str:
+    """The CSV header: a name with a comma (an element of an FMI 3.0 matrix, `inst.m[1,2]`) quoted (RFC 4180)."""
+    return ",".join('"' + c.replace('"', '""') + '"' if "," in c or '"' in c else c for c in columns)
+
+
+def read_header(line: str) -> list[str]:
+    """The column names of a timeseries.csv header line (csv_header's)."""
+    import csv
+
+    return next(csv.reader([line.strip()]), [])
+
+
 def csv_lines(block: np.ndarray) -> bytes:
     """The rows of `block` (2-D) as CSV lines, each value in the fewest digits that read back as the
     same double (as Python's repr chooses them; orjson writes the whole array several times faster
@@ -131,7 +143,7 @@ def write(result: RunResult, out_dir: Path) -> None:
     """Write both files of a finished result at once (sweeps, or a run without a live writer)."""
     out_dir = make_dir(out_dir)
     with open(out_dir / "timeseries.csv", "wb") as f:
-        f.write((",".join(result.columns) + "\n").encode())
+        f.write((csv_header(result.columns) + "\n").encode())
         f.write(csv_lines(result.data))
     write_meta(result, out_dir)
 
@@ -160,7 +172,7 @@ class LiveFiles:
 
     def start(self, result: RunResult) -> None:
         self._f = open(self.csv_path, "wb", buffering=0)
-        self._f.write((",".join(result.columns) + "\n").encode())
+        self._f.write((csv_header(result.columns) + "\n").encode())
         self._due = time.monotonic() + self.FLUSH_EVERY
 
     def add(self, row) -> None:

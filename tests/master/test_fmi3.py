@@ -32,12 +32,12 @@ def stairs_x(t, height=1.0, switch=None):
     return np.array([height * sum(max(0.0, tt - s) for s in switch) for tt in t])
 
 
-def toml(tmp_path, fmu, params="", extra_exp="", name="s3.toml"):
+def toml(tmp_path, fmu, params="", extra_exp="", name="s3.toml", step=0.01):
     path = tmp_path / name
     path.write_text(f"""
 [experiment]
 stop = 1.0
-step = 0.01
+step = {step}
 {extra_exp}
 [fmus.s]
 fmu = "{fmu}"
@@ -53,7 +53,9 @@ def test_fmi3_variables_are_read_with_their_types(fmi3_stairs):
     got = {n: (v.type, v.fmi_type) for n, v in m.variables.items()}
     assert got == {"x": ("Real", "Float64"), "y": ("Real", "Float64"), "T": ("Real", "Float64"),
                    "step": ("Real", "Float32"), "events": ("Integer", "Int32"), "frozen": ("Boolean", "Boolean"),
-                   "label": ("String", "String"), "end_at": ("Real", "Float64")}  # the independent time is not one
+                   "label": ("String", "String"), "end_at": ("Real", "Float64"),
+                   "handled": ("Integer", "Int32"), "rogue": ("Boolean", "Boolean"), "crash_at": ("Real", "Float64"),
+                   "crash_in": ("Integer", "Int32")}  # the independent time is not one
     assert m.capabilities["canGetAndSetFMUstate"]
 
 
@@ -142,13 +144,11 @@ def test_fmi3_bad_input_is_one_line(tmp_path, fmi3_stairs):
     assert p.returncode == 2 and "instance 's' has no variable 'stepp' (did you mean 'step'" in p.stderr, p.stderr
     with pytest.raises(InputError, match="has no Model Exchange interface"):
         read_model(fmi3_stairs, "me")
-    # an FMU with a clock, or an array variable: refused by name
+    # an FMU with a clock: refused by name (arrays: test_fmi3_arrays.py)
     with zipfile.ZipFile(fmi3_stairs) as z:
         text, lib = z.read("modelDescription.xml").decode(), z.read("binaries/x86_64-linux/stairs3.so")
     for extra, message in [('<Clock name="tick" valueReference="20" causality="input" variability="discrete"/>',
-                            "variable 'tick': Clock variables (clocks) are not supported"),
-                           ('<Float64 name="v" valueReference="21" causality="output" variability="continuous">'
-                            '<Dimension start="3"/></Float64>', "variable 'v': array variables are not supported")]:
+                            "variable 'tick': Clock variables (clocks) are not supported")]:
         fmu = tmp_path / "bad.fmu"
         with zipfile.ZipFile(fmu, "w") as z:
             z.writestr("modelDescription.xml", text.replace("</ModelVariables>", extra + "</ModelVariables>"))
@@ -185,3 +185,74 @@ relative_tolerance = 1e-9
     assert stats["state_events"] == 6
     iso = run_scenario(load(ball(fmi3_fmus["ball3"], "b3.toml"), isolate=True))
     assert iso.ok and np.array_equal(iso["ball.h"], r3["ball.h"])
+
+
+def test_fmi3_cs_event_mode_and_early_return_step_the_staircase_exactly(tmp_path, fmi3_fmus):
+    """stairs3 with hasEventMode returns early at each event inside a step (eventHandlingNeeded), and the
+    master's event iteration steps it up (fmi3UpdateDiscreteStates); at step 0.05 the events at k T fall
+    inside steps and on step ends (13 T = 0.65).  The same staircase as the FMU's own event handling."""
+    plain = run_scenario(load(toml(tmp_path, fmi3_fmus["stairs3"], name="p.toml", step=0.05)))
+    path = toml(tmp_path, fmi3_fmus["stairs3_events"], name="e.toml", step=0.05)
+    assert read_model(fmi3_fmus["stairs3_events"]).capabilities["hasEventMode"]
+    for isolate in (False, True):
+        r = run_scenario(load(path, isolate=isolate))
+        assert r.ok, r.message
+        t = r["time"]
+        k = np.floor(t / T + 1e-9)
+        assert np.array_equal(r["s.events"], k) and np.array_equal(r["s.y"], k)
+        assert np.array_equal(r["s.handled"], k) and not plain["s.handled"].any()  # by the master's event mode
+        assert np.max(np.abs(r["s.x"] - stairs_x(t))) < 1e-12
+        assert np.max(np.abs(r["s.x"] - plain["s.x"])) < 1e-12
+    # iterated: every pass restores the state and repeats the step with its events
+    it = run_scenario(load(toml(tmp_path, fmi3_fmus["stairs3_events"], extra_exp="iterations = 2", name="it.toml",
+                                step=0.05)))
+    assert it.ok and np.array_equal(it["s.handled"], r["s.handled"]) and np.array_equal(it["s.x"], r["s.x"])
+
+
+def test_fmi3_cs_early_return_without_event_mode_fails_with_a_message(tmp_path, fmi3_stairs):
+    out = tmp_path / "out"
+    p = flapcosim("run", toml(tmp_path, fmi3_stairs, "rogue = true", step=0.05), "--quiet", "--out", out)
+    assert p.returncode == 1, p.stderr
+    assert ("instance 's': fmi3DoStep returned early (earlyReturn) at 0.13 s, though it has no event mode and the"
+            " master instantiated it with eventModeUsed = earlyReturnAllowed = false; at t=0.1 s") in p.stderr, p.stderr
+    rows = np.genfromtxt(out / "timeseries.csv", delimiter=",", names=True)
+    assert rows["time"][-1] == pytest.approx(0.1)  # the results so far are kept
+
+
+@pytest.mark.parametrize("crash_in, call, at", [(1, "fmi3DoStep", 0.5), (2, "fmi3GetFloat64", 0.49),
+                                                (3, "fmi3GetInt32", 0.49)])  # a get: after the step from 0.49 s
+def test_a_crashing_isolated_fmi3_fmu_is_named_with_its_fmi3_call(tmp_path, fmi3_stairs, crash_in, call, at):
+    path = tmp_path / "crash.toml"
+    path.write_text(f"""
+[experiment]
+stop = 1.0
+step = 0.01
+[fmus.s]
+fmu = "{fmi3_stairs}"
+isolation = "process"
+[fmus.s.parameters]
+crash_at = 0.5
+crash_in = {crash_in}
+""")
+    out = tmp_path / "out"
+    p = flapcosim("run", path, "--quiet", "--out", out)
+    assert p.returncode == 1, p.stderr
+    line = p.stderr.strip().splitlines()[-1]
+    assert f"instance 's': {call}: the FMU's process died (signal SIGSEGV) at t={at:g} s" in line, line
+    assert json.loads((out / "run.json").read_text())["status"] == "failed"
+    rows = np.genfromtxt(out / "timeseries.csv", delimiter=",", names=True)
+    assert rows["time"][-1] == pytest.approx(at)  # the rows before the crash
+
+
+def test_isolation_names_the_calls_of_each_fmi_version_and_interface(fmi3_fmus, me_fmus, fmi3_stairs):
+    from flapcosim.cosim.slaves.isolation_wire import fmi_name
+
+    cs3, me3, me2 = read_model(fmi3_stairs), read_model(fmi3_fmus["ball3"]), read_model(me_fmus["ball"])
+    assert [fmi_name(op, cs3) for op in [("instantiate",), ("step", 0.0, 0.1), ("set", 0, b""),
+                                         ("call", "get_state", ()), ("call", "get_values", ("Integer", [4]))]] == [
+        "fmi3InstantiateCoSimulation", "fmi3DoStep", "fmi3SetFloat64", "fmi3GetFMUState", "fmi3GetInt32"]
+    assert fmi_name(("call", "set_value", (cs3.variables["step"], 1.0)), cs3) == "fmi3SetFloat32"
+    assert fmi_name(("instantiate",), me3) == "fmi3InstantiateModelExchange"
+    assert fmi_name(("step", 0.0, 0.1), me3) == "the integration step (fmi3GetContinuousStateDerivatives, ...)"
+    assert fmi_name(("step", 0.0, 0.1), me2) == "the integration step (fmi2GetDerivatives, ...)"
+    assert fmi_name(("step", 0.0, 0.1)) == "fmi2DoStep" and fmi_name(("get", 0)) == "fmi2GetReal"
