@@ -179,8 +179,13 @@ def run_dask(address: str, jobs: list[dict], fmu_files: dict):
 STOP_GRACE = 10.0
 
 
+# a point the scheduler cancelled (not we) is submitted again this many times
+MAX_RESUBMITS = 2
+
+
 def _results(client, jobs: list[dict], fmu_files: dict):
     from distributed import wait
+    from distributed.client import FuturesCancelledError
 
     from ..cosim import interrupt
     from .points import make_row
@@ -190,8 +195,14 @@ def _results(client, jobs: list[dict], fmu_files: dict):
         # on every worker: a copy held by one worker only dies with it, and every point with the copy
         fmus = [[inst, sha, Path(path).name, client.scatter(Path(path).read_bytes(), hash=False, broadcast=True)]
                 for inst, (path, sha) in fmu_files.items()]
-        futures = {client.submit(run_point_remote, job, fmus, token,
-                                 key=f"flapcosim-{job['id']}-{job['hash']}-{token}"): i for i, job in enumerate(jobs)}
+
+        def submit(i: int, attempt: int = 0):
+            job = jobs[i]
+            key = f"flapcosim-{job['id']}-{job['hash']}-{token}" + (f"-again{attempt}" if attempt else "")
+            return client.submit(run_point_remote, job, fmus, token, key=key)
+
+        futures = {submit(i): i for i in range(len(jobs))}
+        attempts = dict.fromkeys(range(len(jobs)), 0)
         pending, deadline = set(futures), None
         while pending:
             if deadline is None and interrupt.received() is not None:
@@ -204,9 +215,23 @@ def _results(client, jobs: list[dict], fmu_files: dict):
                 done, pending = wait(pending, timeout=0.2, return_when="FIRST_COMPLETED")
             except TimeoutError:
                 continue
+            except FuturesCancelledError:  # distributed's wait raises when one is cancelled: sorted out below
+                done = {f for f in pending if f.status != "pending"}
+                pending = pending - done
             for fut in done:
                 i = futures[fut]
                 if fut.cancelled():
+                    # not by us (ours left `pending` in _stop): the scheduler dropped it, e.g. "already
+                    # forgotten" in the turmoil of a worker's death; the point runs again, twice at most
+                    reason = getattr(fut._state.exception, "reason", "unknown")
+                    if deadline is None and attempts[i] < MAX_RESUBMITS:
+                        attempts[i] += 1
+                        again = submit(i, attempts[i])
+                        futures[again] = i
+                        pending.add(again)
+                    elif deadline is None:
+                        yield i, make_row(jobs[i], {}, "failed", f"Dask task cancelled by the scheduler"
+                                          f" ({reason}) {attempts[i] + 1} times", None)
                     continue
                 try:
                     result = fut.result()

@@ -124,6 +124,32 @@ def test_a_dask_worker_killed_mid_sweep_has_its_points_run_elsewhere(tmp_path, d
         assert meta["status"] == "ok" and meta["steps_done"] == 10000
 
 
+def test_a_point_the_scheduler_cancels_runs_again(tmp_path, dask_cluster):
+    """distributed's wait raises FuturesCancelledError when the scheduler drops a task (seen as "already
+    forgotten" around a worker's death): the point is submitted again, and the sweep goes on."""
+    from distributed import Client, Future
+
+    out = tmp_path / "out"
+    sweep = _sweep_process(demo_sweep(tmp_path / "slow.toml", SLOW), "--out", out, "--scheduler",
+                           dask_cluster["address"], "--quiet")
+    with Client(dask_cluster["address"], timeout=30) as client:
+        try:
+            running = set()
+            _wait_for(lambda: running.update(k for keys in client.processing().values() for k in keys
+                                             if str(k).startswith("flapcosim-")) or running, 60,
+                      "a point running")
+            key = next(iter(running))
+            client.cancel([Future(key, client)], force=True)  # for every client: as the scheduler's own drop
+            stdout, stderr = sweep.communicate(timeout=300)
+        finally:
+            sweep.kill()
+            sweep.wait()
+    assert sweep.returncode == 0, stderr
+    assert "Traceback" not in stderr and "internal error" not in stderr, stderr
+    rows = read_summary(out / "summary.csv")
+    assert len(rows) == 6 and all(r["status"] == "ok" for r in rows), rows
+
+
 def test_a_killed_sweep_resumes_keeping_every_finished_point_and_running_none_twice(tmp_path, dask_cluster):
     out = tmp_path / "out"
     path = demo_sweep(tmp_path / "slow.toml", SLOW)
