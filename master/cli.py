@@ -52,9 +52,21 @@ def _add_module_verbs(sub) -> None:
         sp.set_defaults(func=mod.run)
 
 
+def _version() -> str:
+    """The installed distribution's version (pyproject.toml), not a copy kept in the sources."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("flapcosim")
+    except PackageNotFoundError:  # the sources imported without installing them
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="flapcosim", description="FMI 2.0 co-simulation of an electromechanical flap actuation system")
     p.add_argument("--debug", action="store_true", help="show tracebacks")
+    p.add_argument("--version", action="version", version=f"flapcosim {_version()}",
+                   help="print the installed version and exit")
     sub = p.add_subparsers(dest="verb", required=True, parser_class=_Parser)
 
     _add_module_verbs(sub)
