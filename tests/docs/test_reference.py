@@ -108,24 +108,30 @@ def _lifefile_keys() -> dict[str, set[str]]:
     funcs = {f.name: f for f in ast.walk(tree) if isinstance(f, ast.FunctionDef)}
 
     def allowed(func: str, var: str) -> set[str]:
-        for node in ast.walk(funcs[func]):
+        for node in ast.walk(funcs.get(func) or ast.Module(body=[], type_ignores=[])):
             if (isinstance(node, ast.BinOp) and isinstance(node.op, ast.Sub) and isinstance(node.left, ast.Call)
                     and getattr(node.left.func, "id", None) == "set" and isinstance(node.right, ast.Set)
                     and getattr(node.left.args[0], "id", None) == var):
                 return {e.value for e in node.right.elts}
-        raise AssertionError(f"lifefile.{func}: no `set({var}) - {{...}}` of the keys it allows")
+        return set()  # none in this form: the named sets below must give the keys
 
     def got(func: str, var: str) -> set[str]:
         keys = set()
-        for node in ast.walk(funcs[func]):
+        for node in ast.walk(funcs.get(func) or ast.Module(body=[], type_ignores=[])):
             if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "get"
                     and getattr(node.func.value, "id", None) == var and node.args
                     and isinstance(node.args[0], ast.Constant)):
                 keys.add(node.args[0].value)
         return keys
 
-    return {"life": allowed("load_life", "data"), "life-mission": got("load_life", "m"),
-            "life-phase": allowed("_phase", "p")}
+    found = {"life": allowed("load_life", "data"), "life-mission": got("load_life", "m"),
+             "life-phase": allowed("_phase", "p")}
+    # named key sets, where lifefile.py has them, are the code's own word
+    for table, name in (("life", "TOP_KEYS"), ("life-mission", "MISSION_KEYS"), ("life-phase", "PHASE_KEYS")):
+        if isinstance(getattr(lifefile, name, None), (set, frozenset, tuple, list)):
+            found[table] = set(getattr(lifefile, name))
+        assert found[table], f"master/life/lifefile.py: its {table} keys not found: name them {name} (a set)"
+    return found
 
 
 def code_key_sets() -> dict[str, set[str]]:
