@@ -37,14 +37,18 @@ def _join(path: str, name: str) -> str:
     return f"{path}.{name}" if path else name
 
 
-def _units(el) -> dict[str, tuple]:
+def _units(el, where: str) -> dict[str, tuple]:
     """ssd:Units / ssv:Units -> name -> (exponents, factor, offset)."""
     out = {}
     for u in el.findall("*/ssc:Unit", NS):
         b = u.find("ssc:BaseUnit", NS)
         b = b.attrib if b is not None else {}
-        exps = tuple(int(b.get(k, 0)) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad"))
-        out[u.get("name")] = (exps, float(b.get("factor", 1.0)), float(b.get("offset", 0.0)))
+        try:
+            exps = tuple(int(b.get(k, 0)) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad"))
+            out[u.get("name")] = (exps, float(b.get("factor", 1.0)), float(b.get("offset", 0.0)))
+        except ValueError:
+            raise InputError(f"{where}: Units/Unit {u.get('name')!r}: BaseUnit exponents must be integers, "
+                             f"factor and offset numbers") from None
     return out
 
 
@@ -71,9 +75,9 @@ def _transformation(el, where: str):
 class Package:
     """One SSD read into flat instances, connections and start values."""
 
-    def __init__(self, pkg: Path, root, root_name: str):
+    def __init__(self, pkg: Path, root, root_name: str, where: str):
         self.pkg, self.root_name = pkg, root_name
-        self.units = _units(root)
+        self.units = _units(root, where)
         self.problems: list[str] = []
         self.models = {}  # instance -> ModelInfo
         self.declared = {}  # ("c", inst, var) | ("s", system, connector) -> (kind, type, unit)
@@ -279,7 +283,7 @@ class Package:
                 out.append((p.get("name"), conv.get(kind, str)(text), t.get("unit"), kind))
             except (TypeError, ValueError):
                 raise InputError(f"{w}: ssv:{kind} value {text!r} is not a {kind}") from None
-        return out, _units(ps)
+        return out, _units(ps, where)
 
     def mapping(self, pb, where: str) -> dict[str, list]:
         """source name -> [(target name, transformation, suppress)] of a binding's ParameterMapping."""

@@ -114,7 +114,7 @@ def read_ssp(path: Path, step: float | None = None) -> dict:
     sys_el = root.find("ssd:System", NS)
     if sys_el is None:
         raise InputError(f"{path}: {SSD}: no ssd:System")
-    p = Package(pkg, root, sys_el.get("name") or "")
+    p = Package(pkg, root, sys_el.get("name") or "", f"{path}: {SSD}")
     p.system(sys_el, "", f"{path}: {SSD}: System '{p.root_name}'")
     if p.problems:
         raise InputError(*p.problems)

@@ -370,6 +370,8 @@ def test_no_step_anywhere_asks_for_step_and_step_is_recorded(oscillator, tmp_pat
      "Component 'mass'/Connector 'x': kind 'inout' is not supported"),
     (lambda s: s.replace('startConnector="y"', 'startConnector="yy"'),
      "component 'lag' has no variable 'yy' (did you mean 'y'"),
+    (lambda s: s.replace('<ssc:BaseUnit m="1"', '<ssc:BaseUnit m="nan"'),
+     "Units/Unit 'cm': BaseUnit exponents must be integers, factor and offset numbers"),
 ])
 def test_what_is_not_supported_is_an_input_error_naming_the_element(oscillator, lag_mm, tmp_path, edit, fragment):
     ssp = pack(tmp_path, "bad", edit(units_ssd(cm_hop=False)), {"resources/mass.fmu": oscillator["mass"],
