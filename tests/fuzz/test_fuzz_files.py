@@ -146,7 +146,9 @@ def text_edit(s: str, draw) -> str:
 
 # -- the property ---------------------------------------------------------------------------------------
 
-ONE_LINE = re.compile(r"flapcosim: (error: |simulation failed: |interrupted|sweep point )")
+# the CLI's voice: errors, and the notes and warnings of errors.say (an SSP name that matches nothing
+# is ignored with a warning, as SSP 1.0 says)
+ONE_LINE = re.compile(r"flapcosim: (error: |warning: |note: |simulation failed: |interrupted|sweep point )")
 
 
 def cli(*args) -> tuple[int, str]:
