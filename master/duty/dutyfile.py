@@ -29,6 +29,11 @@ from ..cosim.overrides import apply_override
 from ..cosim.scenario_files import load_raw, read_toml
 
 
+TOP_KEYS = {"name", "instance", "heating", "energy", "parameters"}
+HEATING_KEYS = {"scenario", "duration", "period", "warmup", "max_step"}
+ENERGY_KEYS = {"scenarios", "warmup"}
+
+
 @dataclass
 class Case:
     name: str
@@ -95,7 +100,7 @@ def load_duty(path, sets: list[tuple[str, object]] = ()) -> Duty:
     if not file.is_file():
         raise InputError(f"{file}: no such duty file")
     raw = read_toml(file)
-    known = {"name", "instance", "heating", "energy", "parameters"}
+    known = TOP_KEYS
     extra = sorted(set(raw) - known)
     if extra:
         raise InputError(f"{file}: unknown key(s) {', '.join(extra)} (expected {', '.join(sorted(known))})")
@@ -118,7 +123,7 @@ def load_duty(path, sets: list[tuple[str, object]] = ()) -> Duty:
         h = raw["heating"]
         where = f"{file.name} [heating]"
         case = _case(h.get("scenario"), h, file, instance, overrides, where)
-        unknown = sorted(set(h) - {"scenario", "duration", "period", "warmup", "max_step"})
+        unknown = sorted(set(h) - HEATING_KEYS)
         if unknown:
             raise InputError(f"{where}: unknown key(s) {', '.join(unknown)}")
         heating = Heating(case, _number(h, "duration", where), _number(h, "max_step", where, 2.0))
@@ -126,7 +131,7 @@ def load_duty(path, sets: list[tuple[str, object]] = ()) -> Duty:
     if "energy" in raw:
         e = raw["energy"]
         where = f"{file.name} [energy]"
-        unknown = sorted(set(e) - {"scenarios", "warmup"})
+        unknown = sorted(set(e) - ENERGY_KEYS)
         if unknown:
             raise InputError(f"{where}: unknown key(s) {', '.join(unknown)}")
         scen = e.get("scenarios")

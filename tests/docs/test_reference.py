@@ -137,6 +137,7 @@ def _lifefile_keys() -> dict[str, set[str]]:
 def code_key_sets() -> dict[str, set[str]]:
     from flapcosim.calibrate import problem
     from flapcosim.cosim import interface, scenario
+    from flapcosim.duty import dutyfile
     from flapcosim.sweeps import file as sweep_file
     from flapcosim.sweeps import metrics, uncertain
 
@@ -157,6 +158,9 @@ def code_key_sets() -> dict[str, set[str]]:
         "calibrate-target": set().union(*problem.TARGET_KEYS.values()),
         "calibrate-optimizer": problem.OPTIMIZER_KEYS,
         **_lifefile_keys(),
+        "duty": dutyfile.TOP_KEYS,
+        "duty-heating": dutyfile.HEATING_KEYS,
+        "duty-energy": dutyfile.ENERGY_KEYS,
     }
 
 
