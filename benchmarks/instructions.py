@@ -9,7 +9,9 @@ loading drop out), the instructions of: all FMI calls (libffi's ffi_call, inclus
 the linkage's and the EMA's compiled kernels (the `_aot` entry points) and the rest of the call path
 (ctypes, pythonfmu's C++ wrapper, the adapters' Python); the CSV text (PyUnicode_Format, the "%"
 operator, which nothing else uses per step; orjson's writer when timeseries.csv is written with it);
-and the master's remaining Python.  Needs valgrind; slow (about a minute per 0.3 s simulated).
+and the master's remaining Python.  A short run outside valgrind comes first, so that an FMU build
+(after an edit of an FMU's sources) is not counted.  Needs valgrind; slow (about a minute per 0.3 s
+simulated).
 """
 
 from __future__ import annotations
@@ -53,6 +55,10 @@ def main():
     ap.add_argument("--long", type=float, default=0.6)
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
+        # first a short run outside valgrind: it builds the project's FMUs if their sources changed,
+        # which would otherwise be counted in the first profiled run (and taken off the difference)
+        subprocess.run([sys.executable, "-m", "flapcosim", "run", a.scenario, "--out", str(Path(tmp) / "warm"),
+                        "--quiet", "--stop-time", "0.001"], check=True, env=os.environ)
         lo, hi = profile(a.scenario, a.short, tmp), profile(a.scenario, a.long, tmp)
     d = {k: (hi[k] - lo[k]) / (a.long - a.short) for k in PATTERNS}
     kernels = d["linkage step, compiled"] + d["linkage outputs, compiled"] + d["EMA step, compiled"]
