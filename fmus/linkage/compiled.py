@@ -17,9 +17,12 @@ AHEAD_OF_TIME = {
                         f" {_F1}, f8, f8, {_I1}, {_F1})"),
     "output_vector": (dynamics.output_vector, f"void({_F1}, f8, f8, {_SYSTEM}, {_I1}, {_F1}, {_F1}, {_F1})"),
     "evaluate": (dynamics.evaluate, f"{_F1}({_F1}, f8, f8, {_SYSTEM}, {_I1}, {_F1}, {_F1})"),
+    "wear_outputs": (dynamics.wear_outputs, f"void({_F1}, {_F1})"),
 }
 
 if AOT is None:
     advance_or_keep, output_vector, evaluate = integrator.advance_or_keep, dynamics.output_vector, dynamics.evaluate
+    wear_outputs = dynamics.wear_outputs
 else:
     advance_or_keep, output_vector, evaluate = AOT.advance_or_keep, AOT.output_vector, AOT.evaluate
+    wear_outputs = AOT.wear_outputs

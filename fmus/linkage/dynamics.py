@@ -36,7 +36,7 @@ import numpy as np
 from .jit import njit
 
 from .contact_force import normal_force, tangential_force
-from .wear import AUX_WEAR, AUX_WEAR_END, G_WGEO, note_contact, worn_clearance
+from .wear import AUX_WEAR, AUX_WEAR_END, G_WREAD, note_contact, wear_figures, worn_clearance
 
 # --- layout of the packed parameter array G ---
 G_A, G_B, G_GAMMA, G_C, G_L, G_D0, G_P1X, G_P1Y, G_O4X, G_O4Y, G_ACT = range(11)
@@ -177,7 +177,7 @@ def _contact(G, j, pbx, pby, vbx, vby, wb, ab, pjx, pjy, vjx, vjy, wj, aj, flag,
     ex = pjx - pbx
     ey = pjy - pby
     e = math.sqrt(ex * ex + ey * ey)
-    worn = G[G_WGEO + j] > 0.5
+    worn = G[G_WREAD + 2 * j] > 0.5 or G[G_WREAD + 2 * j + 1] > 0.5  # a profile to read or wear (wear.py)
     if worn:
         clr = worn_clearance(G, j, clr, ex, ey, e, ab, aj, aux)
     delta = e - clr
@@ -459,7 +459,7 @@ def evaluate(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux):
     return dy
 
 
-N_OUTPUTS = 17  # model.OUTPUT_NAMES, in that order
+N_OUTPUTS = 17  # model.OUTPUT_NAMES, in that order, up to the wear outputs (wear_outputs)
 
 
 @njit(cache=True)
@@ -478,3 +478,15 @@ def output_vector(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux, out):
         out[5 + 3 * j] = max(aux[b], 0.0)
         out[6 + 3 * j] = aux[b + 2]
         out[7 + 3 * j] = aux[b + 1]
+
+
+@njit(cache=True)
+def wear_outputs(G, out):
+    """The wear outputs (model.OUTPUT_NAMES order, after output_vector's): per joint the volume worn
+    off and the deepest points aligned (wear.py); computed only when a master reads one."""
+    for j in range(4):
+        if G[G_WREAD + 2 * j] > 0.5 or G[G_WREAD + 2 * j + 1] > 0.5:
+            out[2 * j], out[2 * j + 1] = wear_figures(G, j, G[G_RB], G[G_RB] - G[G_CL1 + j], G[G_LB])
+        else:
+            out[2 * j] = 0.0
+            out[2 * j + 1] = 0.0

@@ -37,7 +37,7 @@ import numpy as np
 from .jit import njit
 
 from .dynamics import AUX_PER_JOINT, AUX_SIZE, G_CL1, G_FLOOR, G_LB, G_ONSET, G_RB, G_STIFF, evaluate
-from .wear import G_WEVOLVE, accumulate, restore_profiles, save_profiles
+from .wear import G_WEVOLVE, G_WSTART, WEAR_POINT, lay_points, note_point
 
 # Dormand-Prince 5(4) tableau
 A21 = 1 / 5
@@ -315,7 +315,8 @@ def _ros_step(y, h, f0, Jm, W, piv, u_nut, u_load, G, cb, om, sl, flags, vd0, au
 @njit(cache=True)
 def advance(t, t_end, y, h, flags, vd0, mode, Jm, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats, aux):
     """Integrate y from t to t_end in place (Jm: the Rosenbrock method's Jacobian, kept between
-    calls while mode[M_JAC_AGE] >= 0). Returns (t, next h, ok)."""
+    calls while mode[M_JAC_AGE] >= 0). Returns (t, next h, ok, the wear's contact points: the
+    buffer of wear.note_point and their count)."""
     N = y.shape[0]
     aux_new = np.zeros(AUX_SIZE)
     aux_tmp = np.zeros(AUX_SIZE)
@@ -328,6 +329,10 @@ def advance(t, t_end, y, h, flags, vd0, mode, Jm, u_nut, u_load, G, cb, om, sl, 
     W = np.empty((N, N))
     piv = np.empty(N, dtype=np.int64)
     err_vec = np.empty(N)
+    wearing = G[G_WEVOLVE] > 0.5
+    owed = 0.0  # the trapezoid's weight [s] owed to the point aux holds (the last accepted step's end)
+    wbuf = np.empty(8 * WEAR_POINT if wearing else 0)  # the contact points wear is laid at (wear.py)
+    npts = 0
     while t < t_end:
         # h is the proposed step; hs the one taken (clipped to hmax and to t_end)
         hs = min(h, hmax)
@@ -351,7 +356,7 @@ def advance(t, t_end, y, h, flags, vd0, mode, Jm, u_nut, u_load, G, cb, om, sl, 
         if stiff_method:
             if not _ros_step(y, h, k1, Jm, W, piv, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_tmp, ynew,
                              err_vec):
-                return t, h, False
+                return t, h, False, wbuf, npts
             k7 = evaluate(ynew, u_nut, u_load, G, cb, om, sl, flags, vd0, aux_new)
             stats[ST_EVALS] += 4
             err = _rms_norm(err_vec, y, ynew, atol, rtol)
@@ -392,7 +397,7 @@ def advance(t, t_end, y, h, flags, vd0, mode, Jm, u_nut, u_load, G, cb, om, sl, 
                 mode[M_JAC_AGE] = JAC_REUSE  # an old Jacobian may be why: a fresh one for the retry
             h = h * max(0.2, 0.9 * err ** expo)
             if h < hmin:
-                return t, h, False
+                return t, h, False, wbuf, npts
             continue
         hon = onset_step(h, G, flags, aux, aux_new)  # a contact onset inside the step: land on it
         if hon < h and retries < 30:
@@ -402,8 +407,13 @@ def advance(t, t_end, y, h, flags, vd0, mode, Jm, u_nut, u_load, G, cb, om, sl, 
             continue
         # accept
         retries = 0
-        if G[G_WEVOLVE] > 0.5:  # Archard wear over the step, into the profiles packed in G (wear.py)
-            accumulate(G, G_CL1, G_RB, G_LB, t, h, aux, aux_new)
+        if wearing:  # Archard wear over the step (trapezoidal), into the profiles packed in G (wear.py):
+            # its start point with its own half and the half of the step that ended there
+            half = 0.5 * h if t >= G[G_WSTART] else 0.0
+            if owed + half > 0.0:
+                wbuf = note_point(wbuf, npts, aux, owed + half)
+                npts += 1
+            owed = half  # the end point's: noted with the next step's half, or below
         t = t_end if last else t + h
         for i in range(N):
             y[i] = ynew[i]
@@ -412,6 +422,10 @@ def advance(t, t_end, y, h, flags, vd0, mode, Jm, u_nut, u_load, G, cb, om, sl, 
         for i in range(AUX_SIZE):
             aux[i] = aux_new[i]
         if changed:
+            if owed > 0.0:  # the next step starts from this state re-evaluated under the new latches
+                wbuf = note_point(wbuf, npts, aux, owed)
+                npts += 1
+                owed = 0.0
             k1 = evaluate(y, u_nut, u_load, G, cb, om, sl, flags, vd0, aux)
             stats[ST_EVALS] += 1
         else:
@@ -435,20 +449,21 @@ def advance(t, t_end, y, h, flags, vd0, mode, Jm, u_nut, u_load, G, cb, om, sl, 
                 mode[M_NONSTIFF] += 1
                 if mode[M_NONSTIFF] >= NONSTIFF_STEPS:
                     mode[M_STIFF] = 0
-    return t, h, True
+    if owed > 0.0:
+        wbuf = note_point(wbuf, npts, aux, owed)
+        npts += 1
+    return t, h, True, wbuf, npts
 
 
 @njit(cache=True)
 def advance_or_keep(t, t_end, y, h, flags, vd0, mode, Jm, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats,
                     aux):
     """advance on copies of the state, committed only if the step succeeds with a finite state
-    (the state is then unchanged by a failure).  Returns (next h, ok).  Evolving worn profiles are
-    state too: they live in G (wear.py), saved there and put back after a failure."""
+    (the state is then unchanged by a failure).  Returns (next h, ok).  The worn profiles (in G,
+    wear.py) are state too: the wear of the step is laid on them only when it is committed."""
     yw, fw, vw, mw, jw, aw = y.copy(), flags.copy(), vd0.copy(), mode.copy(), Jm.copy(), aux.copy()
-    evolving = G[G_WEVOLVE] > 0.5
-    if evolving:  # they wear in place; put back below if the step fails
-        save_profiles(G)
-    _, hn, ok = advance(t, t_end, yw, h, fw, vw, mw, jw, u_nut, u_load, G, cb, om, sl, atol, rtol, hmax, stats, aw)
+    _, hn, ok, wbuf, npts = advance(t, t_end, yw, h, fw, vw, mw, jw, u_nut, u_load, G, cb, om, sl, atol, rtol,
+                                    hmax, stats, aw)
     if ok:
         for i in range(yw.shape[0]):
             if not math.isfinite(yw[i]):
@@ -460,6 +475,6 @@ def advance_or_keep(t, t_end, y, h, flags, vd0, mode, Jm, u_nut, u_load, G, cb, 
         mode[:] = mw
         Jm[:, :] = jw
         aux[:] = aw
-    elif evolving:
-        restore_profiles(G)
+        if npts:
+            lay_points(G, G_CL1, G_RB, G_LB, wbuf, npts)
     return hn, ok

@@ -20,7 +20,7 @@ import numpy as np
 from . import dynamics as D
 from . import wear as W
 from .beam_modes import reduce_beam
-from .compiled import advance_or_keep, evaluate, output_vector
+from .compiled import advance_or_keep, evaluate, output_vector, wear_outputs
 from .contact_force import effective_modulus
 from .geometry import lever_angle_from_rod, make_geometry, shaft_angle_from_lever
 from .integrator import M_JAC_AGE, MODE_SIZE, STATS_SIZE
@@ -171,22 +171,18 @@ class LinkageModel:
                 G[W.G_WEVOLVE] = 1.0
             self.worn.append(j)
         self.profiles = W.profiles_view(G)  # a view: the integrator writes into G
-        self.profiles[:] = self._prof0
+        self._wear_buf = np.zeros(8)
+        self._set_profiles(self._prof0)
+
+    def _set_profiles(self, profiles):
+        self.profiles[:] = profiles
+        W.set_read_flags(self.G)
+        self._wear_out = None
 
     def wear_outputs(self) -> list[float]:
-        """Per joint the wear volume [m3] and the largest clearance increase [m] (OUTPUT_NAMES order):
-        wear.volume and wear.depth_max of all eight profiles at once (two numpy calls per step)."""
-        out = [0.0] * 8
-        if not self.worn:
-            return out
-        sums, deepest = self.profiles.sum(axis=1), self.profiles.max(axis=1)
-        rb, length = self.p["contact.bearing_radius"], self.p["contact.bearing_length"]
-        dpsi = 2.0 * math.pi / self.profiles.shape[1]
-        for j in self.worn:
-            rj = rb - self.p[f"joint{j}.clearance"]
-            out[2 * j - 2] = float(length * dpsi * (rb * sums[2 * j - 2] + rj * sums[2 * j - 1]))
-            out[2 * j - 1] = float(deepest[2 * j - 2] + deepest[2 * j - 1])
-        return out
+        """Per joint the wear volume [m3] and the largest clearance increase [m] (OUTPUT_NAMES order)."""
+        wear_outputs(self.G, self._wear_buf)
+        return self._wear_buf.tolist()
 
     def write_profiles(self) -> list[str]:
         """Write each worn joint's profile to its jointN.wear.profile_output (if set); the paths."""
@@ -268,8 +264,7 @@ class LinkageModel:
         self.jac = np.zeros((2 * n + 1, 2 * n + 1))  # the stiff method's Jacobian, kept between steps
         self.stats = np.zeros(STATS_SIZE, dtype=np.int64)
         self.aux = np.zeros(D.AUX_SIZE)
-        self.profiles[:] = self._prof0
-        self._wear_out = None
+        self._set_profiles(self._prof0)
         self._out_buf = np.zeros(D.N_OUTPUTS)
         self._out_u = None
 
@@ -378,6 +373,5 @@ class LinkageModel:
         self.flags, self.vd0, self.stats, self.aux, self.mode = s["flags"], s["vd0"], s["stats"], s["aux"], s["mode"]
         self.jac = s["jac"]
         if "profiles" in s:  # the worn profiles live in G (wear.py)
-            self.profiles[:] = s["profiles"]
-        self._wear_out = None
+            self._set_profiles(s["profiles"])
         self._out_u = None

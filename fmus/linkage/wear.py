@@ -10,19 +10,26 @@ at the absolute direction a of journal - bearing, the local radial clearance is
 each profile read by periodic Catmull-Rom interpolation (C1: the penetration e - c and the
 force are continuous with a continuous slope, so the integrator's step control sees no kink).
 
+A profile that is zero and does not evolve (a journal with `journal_share` 0 whose profile file,
+if any, gives it no depth) is not read: it adds exactly nothing (G_WREAD, set by the model whenever
+it sets the profiles).
+
 Archard's law: the depth rate is k/H * p * v_slip, with p = Fn / (2 b L) the mean pressure
 over the conformal contact of half-width b = R * beta, beta the half-angle of the overlap of the
 contact model's geometry (the journal circle at eccentricity e against the clearance circle c:
 cos beta = c / (c + delta)).  The depth is laid uniformly over that arc, so that the volume
 removed over a step is exactly k/H * Fn * v_slip * dt, split between the journal (a share
-`journal_share`) and the bearing.  The integrator adds it after each accepted step (trapezoidal
-rule between the step's two ends), outside its error control: with wear off nothing here runs and
-the numbers are those of a linkage without this module, bit for bit.
+`journal_share`) and the bearing.  It is integrated outside the error control by the
+trapezoidal rule between each accepted step's two ends: a point shared by two steps is noted once
+with both halves (integrator.advance), so a step costs one deposit, not two; the points are laid
+on the profiles when the macro step is committed (note_point, lay_points).  With wear off nothing
+here runs and the numbers are those of a linkage without this module, bit for bit.
 
 Kernel data: the wear block of the packed parameter array G (its offsets below) and the profiles
-themselves, packed after it (row 2j the bearing and 2j + 1 the journal of joint j + 1), and room
-for a copy of them, so the compiled entry points keep their signatures; the wear block of the aux array holds, per joint, the
-data of the contact (angles in the two frames, normal force, slip speed, overlap half-angle).
+themselves, packed after it (row 2j the bearing and 2j + 1 the journal of joint j + 1), so the
+compiled entry points keep their signatures; the wear block of the aux array holds, per joint, the
+data of the contact (angles in the two frames, normal force, slip speed, cosine of the overlap
+half-angle).
 """
 
 from __future__ import annotations
@@ -41,16 +48,17 @@ G_WSHARE = 58  # 58..61: the journal's share of the volume removed
 G_WEVOLVE = 62  # 1 when any profile evolves
 G_WSTART = 63  # wear accumulates in steps that start at or after this time [s]
 G_WNODES = 64  # nodes per profile
-G_PROF = 65  # the 8 profiles, nodes each; then room for a copy of them (save_profiles)
+G_WREAD = 65  # 65..72: 1 when profile row r must be read (it evolves or is not zero; set_read_flags)
+G_PROF = 73  # the 8 profiles, nodes each
 # --- the wear block of aux (dynamics.py's own ends at 26) ---
 AUX_WEAR = 26
-AUX_WEAR_PER = 5  # bearing-frame angle, journal-frame angle, Fn, |v_slip|, overlap half-angle
+AUX_WEAR_PER = 5  # bearing-frame angle, journal-frame angle, Fn, |v_slip|, cos(overlap half-angle)
 AUX_WEAR_END = AUX_WEAR + 4 * AUX_WEAR_PER
 
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # in every evaluation: no call, no array reference counts
 def profile_at(G, row, phi):
     """Depth of profile `row` at angle phi [rad], periodic Catmull-Rom between the nodes."""
     n = int(G[G_WNODES])
@@ -79,7 +87,7 @@ def profile_at(G, row, phi):
     return p1 + 0.5 * s * (p2 - p0 + s * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + s * (3.0 * (p1 - p2) + p3 - p0)))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # in every evaluation: no call, no array reference counts
 def worn_clearance(G, j, clr0, ex, ey, e, angle_b, angle_j, aux):
     """The local clearance of joint j along the line of centres (ex, ey); notes the angles in aux."""
     a = math.atan2(ey, ex) if e > 0.0 else 0.0
@@ -91,22 +99,29 @@ def worn_clearance(G, j, clr0, ex, ey, e, angle_b, angle_j, aux):
     aux[w + 2] = 0.0
     aux[w + 3] = 0.0
     aux[w + 4] = 0.0
-    return clr0 + profile_at(G, 2 * j, pb) + profile_at(G, 2 * j + 1, pj)
+    c = clr0
+    if G[G_WREAD + 2 * j] > 0.5:
+        c += profile_at(G, 2 * j, pb)
+    if G[G_WREAD + 2 * j + 1] > 0.5:  # a zero row adds +0.0: the same number without the read
+        c += profile_at(G, 2 * j + 1, pj)
+    return c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # in every evaluation: no call, no array reference counts
 def note_contact(j, fn, vt, clr, delta, aux):
-    """Store the contact's normal force, slip speed and overlap half-angle for the wear update."""
+    """Store the contact's normal force, slip speed and the cosine of its overlap half-angle for the
+    wear update (the angle itself only where a deposit needs it: _wear_at)."""
     w = AUX_WEAR + j * AUX_WEAR_PER
     aux[w + 2] = fn
     aux[w + 3] = abs(vt)
-    aux[w + 4] = math.acos(min(1.0, clr / (clr + delta))) if clr > 0.0 else 0.5 * math.pi
+    aux[w + 4] = clr / (clr + delta) if clr > 0.0 else 0.0
 
 
 @njit(cache=True)
 def _deposit(G, row, centre, half, area):
     """Add the volume area * R * L (given as `area` = volume / (R L) [rad m]) to profile `row`,
-    uniformly over the arc [centre - half, centre + half]: each node gets its cell's share."""
+    uniformly over the arc [centre - half, centre + half]: each node gets its cell's share (the
+    nodes inside the arc a whole cell's, the two at its ends the part of their cell it covers)."""
     n = int(G[G_WNODES])
     base = G_PROF + row * n
     dpsi = TWO_PI / n
@@ -121,77 +136,121 @@ def _deposit(G, row, centre, half, area):
     depth = area / dpsi / span  # per node cell fully covered
     i0 = int(math.floor(lo_u + 0.5))
     i1 = int(math.floor(hi_u + 0.5))
-    k = i0 % n  # node i's index, wrapped as the loop goes
-    for i in range(i0, i1 + 1):
-        lo = max(lo_u, i - 0.5)
-        hi = min(hi_u, i + 0.5)
-        if hi > lo:
-            G[base + k] += depth * (hi - lo)
+    k = i0 % n
+    if i0 == i1:
+        G[base + k] += depth * span
+        return
+    if i0 + 0.5 > lo_u:
+        G[base + k] += depth * (i0 + 0.5 - lo_u)
+    for _ in range(i1 - i0 - 1):
         k += 1
         if k == n:
             k = 0
+        G[base + k] += depth
+    k += 1
+    if k == n:
+        k = 0
+    if hi_u > i1 - 0.5:
+        G[base + k] += depth * (hi_u - (i1 - 0.5))
 
 
 @njit(cache=True)
-def _wear_at(G, j, aux, dt, rb, rj, length):
-    w = AUX_WEAR + j * AUX_WEAR_PER
-    fn = aux[w + 2]
-    v = aux[w + 3]
+def _wear_at(G, j, data, w, dt, rb, rj, length):
+    """Lay joint j's wear over dt at its contact data data[w:w + AUX_WEAR_PER] (aux's layout)."""
+    fn = data[w + 2]
+    v = data[w + 3]
     if fn <= 0.0 or v <= 0.0:
         return
     vol = G[G_WRATE + j] * fn * v * dt  # Archard: k/H * Fn * s
     share = G[G_WSHARE + j]
-    half = min(aux[w + 4], 0.5 * math.pi)
+    half = min(math.acos(min(1.0, data[w + 4])), 0.5 * math.pi)
     if share < 1.0:
-        _deposit(G, 2 * j, aux[w], half, (1.0 - share) * vol / (rb * length))
+        _deposit(G, 2 * j, data[w], half, (1.0 - share) * vol / (rb * length))
     if share > 0.0:
-        _deposit(G, 2 * j + 1, aux[w + 1], half, share * vol / (rj * length))
+        _deposit(G, 2 * j + 1, data[w + 1], half, share * vol / (rj * length))
 
 
 @njit(cache=True)
-def accumulate(G, g_cl1, g_rb, g_lb, t0, h, aux0, aux1):
-    """After an accepted step [t0, t0 + h] with the contact data aux0 at its start and aux1 at its
-    end: add each evolving joint's wear to its profiles (trapezoidal rule)."""
-    if t0 < G[G_WSTART]:
-        return
+def deposit(G, g_cl1, g_rb, g_lb, aux, dt):
+    """Add each evolving joint's wear over dt at the contact data of aux to its profiles."""
+    rb = G[g_rb]
+    length = G[g_lb]
+    for j in range(4):
+        if G[G_WGEO + j] > 0.5 and G[G_WRATE + j] > 0.0:
+            _wear_at(G, j, aux, AUX_WEAR + j * AUX_WEAR_PER, dt, rb, rb - G[g_cl1 + j], length)
+
+
+# A macro step notes its contact points (their quadrature weight and aux's wear block) in a buffer
+# and lays them on the profiles once it is committed (integrator.advance_or_keep): a step that
+# fails leaves the profiles as they were, with no copy of them to keep.  The contact works on the
+# profiles of the macro step's start (a communication step's wear, far below the clearance).
+WEAR_POINT = 1 + AUX_WEAR_END - AUX_WEAR  # weight [s], then the 4 joints' contact data
+
+
+@njit(cache=True)
+def note_point(buf, k, aux, dt):
+    """Note point k (weight dt, aux's wear data) in buf; returns buf, grown when it is full."""
+    o = k * WEAR_POINT
+    if o + WEAR_POINT > buf.shape[0]:
+        grown = np.empty(2 * buf.shape[0] + WEAR_POINT)
+        grown[:o] = buf[:o]
+        buf = grown
+    buf[o] = dt
+    for i in range(WEAR_POINT - 1):
+        buf[o + 1 + i] = aux[AUX_WEAR + i]
+    return buf
+
+
+@njit(cache=True)
+def lay_points(G, g_cl1, g_rb, g_lb, buf, k):
+    """Lay the wear of the k points noted in buf on the profiles (after a committed step)."""
     rb = G[g_rb]
     length = G[g_lb]
     for j in range(4):
         if G[G_WGEO + j] > 0.5 and G[G_WRATE + j] > 0.0:
             rj = rb - G[g_cl1 + j]
-            _wear_at(G, j, aux0, 0.5 * h, rb, rj, length)
-            _wear_at(G, j, aux1, 0.5 * h, rb, rj, length)
+            for p in range(k):
+                o = p * WEAR_POINT
+                _wear_at(G, j, buf, o + 1 + j * AUX_WEAR_PER, buf[o], rb, rj, length)
 
 
 @njit(cache=True)
-def _evolving_row(G, row):
+def wear_figures(G, j, rb, rj, length):
+    """Joint j's worn volume [m3] (the profiles' nodal integral: exact for the periodic Catmull-Rom
+    profile) and the deepest points of its two profiles aligned [m]; the rows not read are zero."""
+    n = int(G[G_WNODES])
+    vol = 0.0
+    deepest = 0.0
+    for side in range(2):
+        row = 2 * j + side
+        if G[G_WREAD + row] > 0.5:
+            base = G_PROF + row * n
+            total = 0.0
+            top = G[base]
+            for i in range(n):
+                total += G[base + i]
+                top = max(top, G[base + i])
+            vol += (rb if side == 0 else rj) * total
+            deepest += top
+    return length * (TWO_PI / n) * vol, deepest
+
+
+def _evolving_row(G, row) -> bool:
     j = row // 2
     if G[G_WGEO + j] < 0.5 or G[G_WRATE + j] <= 0.0:
         return False
     return G[G_WSHARE + j] > 0.0 if row % 2 else G[G_WSHARE + j] < 1.0
 
 
-@njit(cache=True)
-def save_profiles(G):
-    """Copy the profiles that evolve into the room after them: a macro step wears them in place, and
-    a step that fails puts them back (restore_profiles), without a copy of G per macro step."""
-    n = int(G[G_WNODES])
-    for row in range(8):
-        if _evolving_row(G, row):
-            a = G_PROF + row * n
-            G[a + 8 * n:a + 9 * n] = G[a:a + n]
-
-
-@njit(cache=True)
-def restore_profiles(G):
-    n = int(G[G_WNODES])
-    for row in range(8):
-        if _evolving_row(G, row):
-            a = G_PROF + row * n
-            G[a:a + n] = G[a + 8 * n:a + 9 * n]
-
-
 # --- the Python side: the block's values, the outputs, the profile files ---
+
+def set_read_flags(G: np.ndarray) -> None:
+    """Mark the profile rows the contact reads: those of worn joints that evolve or are not zero
+    (the model calls this whenever it sets the profiles)."""
+    prof = profiles_view(G)
+    for row in range(8):
+        G[G_WREAD + row] = 1.0 if G[G_WGEO + row // 2] > 0.5 and (_evolving_row(G, row) or prof[row].any()) else 0.0
+
 
 def profiles_view(G: np.ndarray) -> np.ndarray:
     """The 8 profiles as a (8, nodes) view into G (rows 2j bearing, 2j + 1 journal)."""
@@ -200,7 +259,7 @@ def profiles_view(G: np.ndarray) -> np.ndarray:
 
 
 def block_size(nodes: int) -> int:
-    return G_PROF + 16 * nodes  # the profiles and their copy
+    return G_PROF + 8 * nodes  # the 8 profiles
 
 
 def volume(prof_b: np.ndarray, prof_j: np.ndarray, rb: float, rj: float, length: float) -> float:

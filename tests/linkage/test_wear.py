@@ -34,12 +34,14 @@ def _pressed_journal(share, force=800.0, omega=2.0, t_end=1.0, dt=1e-3, a0=0.7):
                    omega, aj, 1, 1.0, aux)
         return aux
 
+    # the integrator's trapezoidal rule: each step's start point laid with its half and the half of
+    # the step that ended there, the end's contact taken on the profile as it is (integrator.advance)
     n = int(round(t_end / dt))
+    aux, owed = contact(0.0), 0.0
     for i in range(n):
-        t = i * dt
-        aux0 = contact(t)
-        aux1 = contact(t + dt)  # the end of the step on the same profile, as in the integrator
-        W.accumulate(G, D.G_CL1, D.G_RB, D.G_LB, t, dt, aux0, aux1)
+        W.deposit(G, D.G_CL1, D.G_RB, D.G_LB, aux, owed + 0.5 * dt)
+        aux, owed = contact((i + 1) * dt), 0.5 * dt
+    W.deposit(G, D.G_CL1, D.G_RB, D.G_LB, aux, owed)
     fn = contact(t_end)[W.AUX_WEAR + 2 * W.AUX_WEAR_PER + 2]
     return m, fn, omega * rj * t_end, rj
 
@@ -51,10 +53,14 @@ def test_archard_closed_form_pressed_turning_journal(share):
     force = 800.0
     m, fn, s, rj = _pressed_journal(share, force)
     assert fn == pytest.approx(force, rel=1e-9)  # the contact law gives the force the test imposes
-    vol = m.wear_outputs()[4]
+    out = m.outputs(0.0, 0.0)
+    vol = out["joint3.wear.volume"]
     expected = 1e-3 * force * s / 1e9
     assert vol == pytest.approx(expected, rel=0.01)
     b, j = m.profiles[4], m.profiles[5]
+    # the output sums the deposits; the profiles hold them: their integral and deepest points agree
+    assert W.volume(b, j, m.G[D.G_RB], rj, m.G[D.G_LB]) == pytest.approx(vol, rel=1e-12)
+    assert out["joint3.wear.depth_max"] == b.max() + j.max()
     nodes = b.shape[0]
     assert nodes >= 360
     ang = 2 * math.pi * np.arange(nodes) / nodes
@@ -147,8 +153,8 @@ def test_bad_wear_input_names_the_parameter(tmp_path):
 
 @pytest.mark.parametrize("bad_input", [math.nan, 1e30])
 def test_a_failed_step_leaves_the_worn_profiles_as_they_were(bad_input):
-    """A macro step wears the profiles in place (integrator.advance_or_keep); one that fails puts them
-    back from their copy in G, with the rest of the state."""
+    """A macro step lays its wear on the profiles only when it is committed (integrator.advance_or_keep):
+    one that fails leaves them as they were, with the rest of the state."""
     wear = {f"joint{j}.wear.{q}": v for j in range(1, 5) for q, v in (("enabled", True), ("coefficient", 0.05))}
     m, _ = _sine_run({**CLEAR4, **wear, "joint2.wear.journal_share": 0.5}, t_end=0.05)
     before, y = m.profiles.copy(), m.y.copy()
@@ -159,15 +165,25 @@ def test_a_failed_step_leaves_the_worn_profiles_as_they_were(bad_input):
     assert (m.profiles >= before).all() and (m.profiles > before).any()
 
 
-def test_the_profiles_copy_holds_the_evolving_ones():
-    m = LinkageModel({**CLEAR4, "joint1.wear.enabled": True, "joint2.wear.enabled": True,
-                      "joint2.wear.journal_share": 1.0, "joint3.wear.enabled": True, "joint3.wear.coefficient": 0.0})
-    rng = np.random.default_rng(2)
-    m.profiles[:] = rng.uniform(0.0, 1e-6, m.profiles.shape)
-    kept = m.profiles.copy()
-    W.save_profiles(m.G)
-    m.profiles[:] += 1e-6
-    W.restore_profiles(m.G)
-    evolving = [0, 3]  # J1's bearing (journal_share 0), J2's journal (share 1); J3 does not wear (k = 0)
-    for row in range(8):
-        assert np.array_equal(m.profiles[row], kept[row] if row in evolving else kept[row] + 1e-6), row
+def test_the_noted_contact_points_are_laid_as_deposited_one_by_one():
+    """A macro step's contact points, noted in a buffer that grows past its first size, wear the
+    profiles as depositing each point in turn does (wear.note_point, wear.lay_points)."""
+    params = {**CLEAR4, "joint2.wear.journal_share": 0.5,
+              **{f"joint{j}.wear.{q}": v for j in range(1, 5) for q, v in (("enabled", True), ("coefficient", 0.05))}}
+    a, b = LinkageModel(params), LinkageModel(params)
+    rng = np.random.default_rng(3)
+    buf, k = np.empty(8 * W.WEAR_POINT), 0
+    for _ in range(40):  # five times the buffer's first room
+        aux = np.zeros(D.AUX_SIZE)
+        for j in range(4):
+            w = W.AUX_WEAR + j * W.AUX_WEAR_PER
+            aux[w:w + 5] = [rng.uniform(-7, 7), rng.uniform(-7, 7), rng.uniform(0, 500), rng.uniform(0, 0.1),
+                            rng.uniform(0.9, 1.0)]
+        dt = rng.uniform(1e-7, 1e-4)
+        buf = W.note_point(buf, k, aux, dt)
+        k += 1
+        W.deposit(a.G, D.G_CL1, D.G_RB, D.G_LB, aux, dt)
+    W.lay_points(b.G, D.G_CL1, D.G_RB, D.G_LB, buf, k)
+    assert buf.shape[0] >= 40 * W.WEAR_POINT
+    assert a.profiles.max() > 0.0 and a.profiles[3].max() > 0.0  # J2's journal wears too
+    assert np.array_equal(b.profiles, a.profiles)  # each row takes the same deposits in the same order
