@@ -85,7 +85,7 @@ def kernels():
     @njit
     def updates(G, aux, n):
         for i in range(n):
-            Wr.deposit(G, D.G_CL1, D.G_RB, D.G_LB, aux, 1e-5)
+            Wr.deposit(G, D.G_CL1, D.G_RB, D.G_LB, aux, Wr.AUX_WEAR, 1e-5)
 
     out = {}
     for name, f, args in (("profile read", reads, (G,)), ("worn clearance, 4 joints", clearances, (G, aux.copy())),

@@ -171,13 +171,14 @@ def _wear_at(G, j, data, w, dt, rb, rj, length):
 
 
 @njit(cache=True)
-def deposit(G, g_cl1, g_rb, g_lb, aux, dt):
-    """Add each evolving joint's wear over dt at the contact data of aux to its profiles."""
+def deposit(G, g_cl1, g_rb, g_lb, data, w0, dt):
+    """Add each evolving joint's wear over dt at the contact data data[w0:w0 + 4 * AUX_WEAR_PER]
+    (the layout of aux's wear block: aux itself with w0 = AUX_WEAR) to its profiles."""
     rb = G[g_rb]
     length = G[g_lb]
     for j in range(4):
         if G[G_WGEO + j] > 0.5 and G[G_WRATE + j] > 0.0:
-            _wear_at(G, j, aux, AUX_WEAR + j * AUX_WEAR_PER, dt, rb, rb - G[g_cl1 + j], length)
+            _wear_at(G, j, data, w0 + j * AUX_WEAR_PER, dt, rb, rb - G[g_cl1 + j], length)
 
 
 # A macro step notes its contact points (their quadrature weight and aux's wear block) in a buffer
@@ -204,14 +205,9 @@ def note_point(buf, k, aux, dt):
 @njit(cache=True)
 def lay_points(G, g_cl1, g_rb, g_lb, buf, k):
     """Lay the wear of the k points noted in buf on the profiles (after a committed step)."""
-    rb = G[g_rb]
-    length = G[g_lb]
-    for j in range(4):
-        if G[G_WGEO + j] > 0.5 and G[G_WRATE + j] > 0.0:
-            rj = rb - G[g_cl1 + j]
-            for p in range(k):
-                o = p * WEAR_POINT
-                _wear_at(G, j, buf, o + 1 + j * AUX_WEAR_PER, buf[o], rb, rj, length)
+    for p in range(k):
+        o = p * WEAR_POINT
+        deposit(G, g_cl1, g_rb, g_lb, buf, o + 1, buf[o])
 
 
 @njit(cache=True)
@@ -235,14 +231,14 @@ def wear_figures(G, j, rb, rj, length):
     return length * (TWO_PI / n) * vol, deepest
 
 
+# --- the Python side: the block's values, the outputs, the profile files ---
+
 def _evolving_row(G, row) -> bool:
     j = row // 2
     if G[G_WGEO + j] < 0.5 or G[G_WRATE + j] <= 0.0:
         return False
     return G[G_WSHARE + j] > 0.0 if row % 2 else G[G_WSHARE + j] < 1.0
 
-
-# --- the Python side: the block's values, the outputs, the profile files ---
 
 def set_read_flags(G: np.ndarray) -> None:
     """Mark the profile rows the contact reads: those of worn joints that evolve or are not zero

@@ -39,9 +39,9 @@ def _pressed_journal(share, force=800.0, omega=2.0, t_end=1.0, dt=1e-3, a0=0.7):
     n = int(round(t_end / dt))
     aux, owed = contact(0.0), 0.0
     for i in range(n):
-        W.deposit(G, D.G_CL1, D.G_RB, D.G_LB, aux, owed + 0.5 * dt)
+        W.deposit(G, D.G_CL1, D.G_RB, D.G_LB, aux, W.AUX_WEAR, owed + 0.5 * dt)
         aux, owed = contact((i + 1) * dt), 0.5 * dt
-    W.deposit(G, D.G_CL1, D.G_RB, D.G_LB, aux, owed)
+    W.deposit(G, D.G_CL1, D.G_RB, D.G_LB, aux, W.AUX_WEAR, owed)
     fn = contact(t_end)[W.AUX_WEAR + 2 * W.AUX_WEAR_PER + 2]
     return m, fn, omega * rj * t_end, rj
 
@@ -182,7 +182,7 @@ def test_the_noted_contact_points_are_laid_as_deposited_one_by_one():
         dt = rng.uniform(1e-7, 1e-4)
         buf = W.note_point(buf, k, aux, dt)
         k += 1
-        W.deposit(a.G, D.G_CL1, D.G_RB, D.G_LB, aux, dt)
+        W.deposit(a.G, D.G_CL1, D.G_RB, D.G_LB, aux, W.AUX_WEAR, dt)
     W.lay_points(b.G, D.G_CL1, D.G_RB, D.G_LB, buf, k)
     assert buf.shape[0] >= 40 * W.WEAR_POINT
     assert a.profiles.max() > 0.0 and a.profiles[3].max() > 0.0  # J2's journal wears too
